@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.25)
+project(cleanpath VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CLEANPATH_WERROR "Treat warnings as errors" OFF)
+option(CLEANPATH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CLEANPATH_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CLEANPATH_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# The one setting through which tests find ../shared (real third-party scans, the paper).
+set(CLEANPATH_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
+    "Folder holding data/ with real third-party scans; tests that need it skip when it is absent")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 QUIET CONFIG)
+find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+
+add_library(cleanpath_warnings INTERFACE)
+target_compile_options(cleanpath_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${CLEANPATH_WERROR}>:-Werror>)
+if(CLEANPATH_SANITIZE)
+  target_compile_options(cleanpath_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  target_link_options(cleanpath_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# The library: every stage, one folder each (see DEVELOPERS.md, house plan).
+file(GLOB_RECURSE CLEANPATH_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.cpp")
+add_library(cleanpath STATIC ${CLEANPATH_SOURCES})
+target_include_directories(cleanpath PUBLIC "${PROJECT_SOURCE_DIR}/include"
+  PRIVATE "${PROJECT_SOURCE_DIR}/src" ${NANOFLANN_INCLUDE_DIR})
+target_link_libraries(cleanpath PUBLIC Eigen3::Eigen TBB::tbb fmt::fmt spdlog::spdlog
+  nlohmann_json::nlohmann_json yaml-cpp PRIVATE cleanpath_warnings)
+target_compile_definitions(cleanpath PUBLIC CLEANPATH_VERSION="${PROJECT_VERSION}"
+  SPDLOG_FMT_EXTERNAL)
+
+# The CLI: one file per subcommand, each registering itself.
+file(GLOB CLEANPATH_APP_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/apps/cleanpath/*.cpp")
+add_executable(cleanpath_cli ${CLEANPATH_APP_SOURCES})
+set_target_properties(cleanpath_cli PROPERTIES OUTPUT_NAME cleanpath
+  RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")
+target_include_directories(cleanpath_cli PRIVATE ${CLI11_INCLUDE_DIR})
+target_link_libraries(cleanpath_cli PRIVATE cleanpath cleanpath_warnings)
+
+if(CLEANPATH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CLEANPATH_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,57 @@
+#pragma once
+// The CLI is thin: one file per subcommand, each registering itself here with a static
+// `Register`. A subcommand's setup adds its options to its CLI11 App and returns the function that
+// runs it (returning the exit code). Stages never see CLI11.
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cleanpath/cloud/io.hpp"
+
+namespace cleanpath::cli {
+
+/// Exit codes: 0 success, 2 bad input/usage (one line on stderr), 3 plan failed the safety gate.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitError = 2;
+inline constexpr int kExitUnsafe = 3;
+
+struct GlobalOptions {
+  int threads = 0;  ///< 0 = all cores
+  bool quiet = false;
+  bool verbose = false;
+};
+GlobalOptions& globals();
+
+using RunFn = std::function<int()>;
+struct CommandSpec {
+  std::string name;
+  std::string summary;
+  std::function<RunFn(CLI::App&)> setup;
+};
+
+std::vector<CommandSpec>& registry();
+struct Register {
+  explicit Register(CommandSpec spec) { registry().push_back(std::move(spec)); }
+};
+
+/// Options every command that reads a scan takes: --format --units --columns --sample-density
+/// --sample-points. Bind with add_read_options(), convert with to_read_options().
+struct ReadCli {
+  std::string format;
+  std::string units;
+  std::string columns;
+  double sample_density = 0.0;
+  std::size_t sample_points = 0;
+  std::uint64_t seed = 1;
+};
+void add_read_options(CLI::App& app, ReadCli& r);
+ReadOptions to_read_options(const ReadCli& r);
+
+/// Print to stdout unless -q.
+void out(const std::string& text);
+
+}  // namespace cleanpath::cli

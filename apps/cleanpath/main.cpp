@@ -1,0 +1,134 @@
+// cleanpath: from a raw radome scan to a laser-cleaning robot program. This file only parses the
+// global flags, dispatches to the subcommand and turns errors into one line and exit code 2.
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+#include <new>
+#include <unistd.h>
+
+#include "cleanpath/core/error.hpp"
+#include "cleanpath/core/file.hpp"
+#include "cleanpath/core/log.hpp"
+#include "cleanpath/core/parallel.hpp"
+#include "command.hpp"
+
+namespace cleanpath::cli {
+
+GlobalOptions& globals() {
+  static GlobalOptions g;
+  return g;
+}
+
+std::vector<CommandSpec>& registry() {
+  static std::vector<CommandSpec> r;
+  return r;
+}
+
+void out(const std::string& text) {
+  if (!globals().quiet) std::fwrite(text.data(), 1, text.size(), stdout);
+}
+
+void add_read_options(CLI::App& app, ReadCli& r) {
+  app.add_option("--format", r.format, "Input format, overriding the extension: ply|pcd|xyz|csv|pts|stl|obj");
+  app.add_option("--units", r.units, "Unit of the input coordinates: mm|m|in (default mm, with a warning when the extent looks like metres)");
+  app.add_option("--columns", r.columns, "Text input: column meaning, e.g. x,y,z,r,g,b,i (nx,ny,nz normals, _ skip)");
+  app.add_option("--sample-density", r.sample_density, "Mesh input: sample this many points per mm² (default 1 when neither sampling option is given)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--sample-points", r.sample_points, "Mesh input: sample this many points in total");
+  app.add_option("--sample-seed", r.seed, "Mesh input: random seed of the sampling");
+}
+
+ReadOptions to_read_options(const ReadCli& r) {
+  ReadOptions o;
+  if (!r.format.empty()) o.format = parse_format(r.format);
+  if (!r.units.empty()) o.units = parse_units(r.units);
+  if (!r.columns.empty()) {
+    std::string col;
+    for (char c : r.columns + ",") {
+      if (c == ',') {
+        if (col.empty()) fail("--columns: empty column name in '" + r.columns + "'");
+        o.text.columns.push_back(col);
+        col.clear();
+      } else {
+        col += c;
+      }
+    }
+  }
+  o.sample.density_per_mm2 = r.sample_density;
+  o.sample.points = r.sample_points;
+  o.sample.seed = r.seed;
+  return o;
+}
+
+}  // namespace cleanpath::cli
+
+namespace {
+extern "C" void on_signal(int sig) {
+  cleanpath::remove_pending_temp_files();
+  const char msg[] = "cleanpath: interrupted; no output was left half-written\n";
+  [[maybe_unused]] auto w = ::write(STDERR_FILENO, msg, sizeof msg - 1);
+  std::_Exit(128 + sig);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace cleanpath;
+  using namespace cleanpath::cli;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  CLI::App app{"cleanpath " CLEANPATH_VERSION
+               ": shape-following laser-cleaning trajectories and robot programs from a raw radome scan"};
+  app.name("cleanpath");
+  app.set_version_flag("--version", std::string(CLEANPATH_VERSION));
+  app.option_defaults()->always_capture_default();
+  app.require_subcommand(1, 1);
+  app.fallthrough();
+  GlobalOptions& g = globals();
+  app.add_option("--threads", g.threads, "Worker threads (0 = all cores); output is identical for any count")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("-q,--quiet", g.quiet, "Print nothing but errors");
+  app.add_flag("-v,--verbose", g.verbose, "Print stage details");
+
+  auto& specs = registry();
+  std::sort(specs.begin(), specs.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
+  std::map<CLI::App*, RunFn> runs;
+  for (const auto& spec : specs) {
+    CLI::App* sub = app.add_subcommand(spec.name, spec.summary);
+    sub->option_defaults()->always_capture_default();
+    runs[sub] = spec.setup(*sub);
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "cleanpath: error: %s (see cleanpath --help)\n", e.what());
+    return kExitError;
+  }
+
+  log::set_level(g.quiet ? log::Level::quiet : g.verbose ? log::Level::verbose : log::Level::normal);
+  try {
+    set_thread_count(g.threads);
+    for (const auto& [sub, run] : runs)
+      if (sub->parsed()) return run();
+    return kExitError;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "cleanpath: error: %s\n", e.what());
+    return kExitError;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "cleanpath: error: out of memory: the input is too large for this machine "
+                         "(see --max-points)\n");
+    return kExitError;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cleanpath: error: internal error: %s\n", e.what());
+    return kExitError;
+  }
+}

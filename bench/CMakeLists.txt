@@ -1,0 +1,9 @@
+find_package(benchmark REQUIRED)
+# One Google Benchmark program per bench/bench_*.cpp. Peer comparisons (PCL, Open3D) are scripts in
+# bench/peers/, run by hand or by `make bench`; results and commands in BENCHMARK.md.
+file(GLOB CLEANPATH_BENCH_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp")
+foreach(src IN LISTS CLEANPATH_BENCH_SOURCES)
+  get_filename_component(name "${src}" NAME_WE)
+  add_executable(${name} "${src}")
+  target_link_libraries(${name} PRIVATE cleanpath benchmark::benchmark cleanpath_warnings)
+endforeach()

@@ -1,0 +1,121 @@
+// Format dispatch, unit conversion and the metres warning. The readers and writers themselves live
+// in io_ply.cpp, io_pcd.cpp, io_text.cpp and io_mesh.cpp.
+#include "cleanpath/cloud/io.hpp"
+
+#include <algorithm>
+#include <cctype>
+
+#include "cleanpath/core/error.hpp"
+#include "cleanpath/core/log.hpp"
+
+namespace cleanpath {
+namespace fs = std::filesystem;
+
+namespace {
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+}  // namespace
+
+Format parse_format(const std::string& name) {
+  const std::string n = lower(name);
+  if (n == "ply") return Format::ply;
+  if (n == "pcd") return Format::pcd;
+  if (n == "xyz" || n == "txt" || n == "csv" || n == "pts" || n == "text") return Format::text;
+  if (n == "stl") return Format::stl;
+  if (n == "obj") return Format::obj;
+  fail("unknown format '" + name + "' (expected ply, pcd, xyz, csv, pts, stl or obj)");
+}
+
+std::string format_name(Format f) {
+  switch (f) {
+    case Format::ply: return "ply";
+    case Format::pcd: return "pcd";
+    case Format::text: return "xyz";
+    case Format::stl: return "stl";
+    case Format::obj: return "obj";
+  }
+  return "?";
+}
+
+Format format_from_extension(const fs::path& path) {
+  std::string ext = lower(path.extension().string());
+  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
+  if (ext.empty()) fail(path, "no file extension; give the format with --format");
+  try {
+    return parse_format(ext);
+  } catch (const Error&) {
+    fail(path, "unknown file extension '." + ext +
+                   "' (expected .ply, .pcd, .xyz, .csv, .pts, .txt, .stl or .obj; or give --format)");
+  }
+}
+
+Units parse_units(const std::string& name) {
+  const std::string n = lower(name);
+  if (n == "mm") return Units::mm;
+  if (n == "m") return Units::m;
+  if (n == "in" || n == "inch") return Units::in;
+  fail("unknown units '" + name + "' (expected mm, m or in)");
+}
+
+double units_to_mm(Units u) {
+  switch (u) {
+    case Units::mm: return 1.0;
+    case Units::m: return 1000.0;
+    case Units::in: return 25.4;
+  }
+  return 1.0;
+}
+
+PointCloud read_cloud(const fs::path& path, const ReadOptions& options, ReadReport* report) {
+  ReadReport local;
+  ReadReport& rep = report ? *report : local;
+  rep = ReadReport{};
+  const Format format = options.format ? *options.format : format_from_extension(path);
+  PointCloud cloud;
+  switch (format) {
+    case Format::ply: cloud = read_ply(path, &rep); break;
+    case Format::pcd: cloud = read_pcd(path, &rep); break;
+    case Format::text: cloud = read_text(path, options.text, &rep); break;
+    case Format::stl: cloud = read_stl(path, &rep); break;
+    case Format::obj: cloud = read_obj(path, &rep); break;
+  }
+
+  // Units first, so mesh sampling densities (per mm²) mean what they say.
+  const Aabb box = bounding_box(cloud);
+  if (options.units) {
+    const double f = units_to_mm(*options.units);
+    if (f != 1.0) scale(cloud, static_cast<float>(f));
+  } else if (box.valid && box.extent().maxCoeff() < 10.0f) {
+    log::warn("{}: extent is only {:.3g} units; it looks like metres. Give --units m (or --units mm "
+              "to silence this)", path.string(), box.extent().maxCoeff());
+  }
+
+  if (cloud.is_mesh() && !options.keep_mesh) {
+    cloud = sample_mesh(cloud, options.sample);
+    rep.sampled_from_mesh = true;
+  }
+  return cloud;
+}
+
+void write_cloud(const fs::path& path, const PointCloud& cloud, const WriteOptions& options) {
+  const Format format = options.format ? *options.format : format_from_extension(path);
+  const double f = 1.0 / units_to_mm(options.units);
+  const PointCloud* out = &cloud;
+  PointCloud scaled;
+  if (f != 1.0) {
+    scaled = cloud;
+    scale(scaled, static_cast<float>(f));
+    out = &scaled;
+  }
+  switch (format) {
+    case Format::ply: write_ply(path, *out, options.encoding); break;
+    case Format::pcd: write_pcd(path, *out, options.encoding); break;
+    case Format::text: write_text(path, *out); break;
+    case Format::stl: write_stl(path, *out, options.encoding); break;
+    case Format::obj: write_obj(path, *out); break;
+  }
+}
+
+}  // namespace cleanpath

@@ -1,0 +1,26 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Shared test helpers (paths to ../shared, temp dirs, running the CLI).
+add_library(cleanpath_test_support STATIC support/test_support.cpp)
+target_include_directories(cleanpath_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(cleanpath_test_support PUBLIC cleanpath GTest::gtest cleanpath_warnings)
+target_compile_definitions(cleanpath_test_support PUBLIC
+  CLEANPATH_SHARED_DIR="${CLEANPATH_SHARED_DIR}"
+  CLEANPATH_CLI="$<TARGET_FILE:cleanpath_cli>"
+  CLEANPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# One GoogleTest executable per tests/<stage>/test_*.cpp, mirroring the stages.
+file(GLOB_RECURSE CLEANPATH_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp")
+foreach(src IN LISTS CLEANPATH_TEST_SOURCES)
+  get_filename_component(stage "${src}" DIRECTORY)
+  get_filename_component(stage "${stage}" NAME)
+  get_filename_component(name "${src}" NAME_WE)
+  set(target "${stage}_${name}")
+  add_executable(${target} "${src}")
+  target_link_libraries(${target} PRIVATE cleanpath_test_support GTest::gtest_main cleanpath_warnings)
+  target_include_directories(${target} PRIVATE "${PROJECT_SOURCE_DIR}/src")
+  add_dependencies(${target} cleanpath_cli)
+  gtest_discover_tests(${target} TEST_PREFIX "${stage}." DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "CLEANPATH_SHARED_DIR=${CLEANPATH_SHARED_DIR}")
+endforeach()

@@ -1,0 +1,53 @@
+#pragma once
+// Helpers every test may use: the shared data folder (../shared, skipped when absent), temporary
+// directories, and running the cleanpath CLI as a user would.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace cleanpath::test {
+
+/// The folder set by the CMake cache variable CLEANPATH_SHARED_DIR (or the environment variable of
+/// the same name, which wins).
+std::filesystem::path shared_dir();
+/// shared_dir()/rel, or an empty path when it does not exist.
+std::filesystem::path shared_file(const std::string& rel);
+
+/// A fresh empty directory, removed on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+  /// Names of the entries in the directory (sorted), to check nothing was left behind.
+  std::vector<std::string> entries() const;
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
+};
+/// Runs the built cleanpath binary with `args` (no shell), capturing stdout and stderr.
+CliResult run_cli(const std::vector<std::string>& args);
+
+/// Writes bytes to a file (for crafting bad inputs).
+void write_bytes(const std::filesystem::path& path, const std::string& bytes);
+std::string read_bytes(const std::filesystem::path& path);
+
+}  // namespace cleanpath::test
+
+/// Skips the test with a message when the shared file is absent (a user's clone).
+#define CLEANPATH_REQUIRE_SHARED(var, rel)                                                    \
+  const std::filesystem::path var = ::cleanpath::test::shared_file(rel);                     \
+  if (var.empty()) GTEST_SKIP() << "shared data '" << (rel) << "' not found under "          \
+                                << ::cleanpath::test::shared_dir() << " (set CLEANPATH_SHARED_DIR)"
