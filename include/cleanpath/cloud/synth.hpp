@@ -1,0 +1,87 @@
+#pragma once
+// The scanner simulator: synthetic radome scans with known ground truth. It is both the demo input
+// and the test oracle of every later stage (true surface, true axis, true pose).
+//
+// Shape frame: the axis of revolution is +z, the open base circle (radius D/2) lies in z = 0 and
+// the apex is at z = length. The scan is written in the file frame: p_file = pose * p_shape.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "cleanpath/cloud/point_cloud.hpp"
+
+namespace cleanpath {
+
+enum class RadomeShapeKind { tangent_ogive, von_karman, ellipsoid, paraboloid, blunted_cone };
+/// "ogive" / "tangent-ogive", "von-karman" / "haack", "ellipsoid", "paraboloid", "blunted-cone".
+RadomeShapeKind parse_shape(const std::string& name);
+std::string shape_name(RadomeShapeKind kind);
+
+/// An analytic surface of revolution r(z), 0 <= z <= length, r(0) = diameter/2, r(length) = 0
+/// (the blunted cone ends in a spherical cap of nose_radius_mm tangent to the cone).
+struct RadomeShape {
+  RadomeShapeKind kind = RadomeShapeKind::tangent_ogive;
+  double length_mm = 1200.0;
+  double diameter_mm = 900.0;
+  double nose_radius_mm = 0.0;  ///< blunted cone only; 0 = 0.15 * diameter
+
+  /// Throws Error when the parameters do not describe a valid shape (e.g. ogive shorter than its radius).
+  void validate() const;
+  /// Profile radius at height z (mm), 0 outside [0, length].
+  double radius_at(double z) const;
+  /// Outward unit normal of the surface at the surface point p (shape frame).
+  Eigen::Vector3d normal_at(const Eigen::Vector3d& p) const;
+  /// Unsigned distance from any point p (shape frame) to the surface (numerically, <= 1e-6 mm error).
+  double distance_to_surface(const Eigen::Vector3d& p) const;
+  /// Closest point on the surface to p (shape frame).
+  Eigen::Vector3d closest_point(const Eigen::Vector3d& p) const;
+  /// Lateral surface area (mm²).
+  double area_mm2() const;
+};
+
+struct SynthParams {
+  RadomeShape shape;
+  std::size_t points = 200000;      ///< points on the surface before defects (area-uniform)
+  int views = 0;                    ///< 0 = uniform over the whole surface; K > 0 = K scanner stations with occlusion
+  double noise_mm = 0.0;            ///< Gaussian sigma along the normal
+  double outliers = 0.0;            ///< fraction of `points` added as outliers (box + flying-pixel clusters)
+  int holes = 0;                    ///< missing discs
+  double hole_radius_mm = 40.0;
+  bool stand = false;               ///< add points of a base stand under the part
+  std::string pose = "identity";    ///< identity | random | "rx,ry,rz,tx,ty,tz" (deg, mm)
+  std::uint64_t seed = 1;
+};
+
+/// What the simulator knows: written as OUT.truth.json.
+struct SynthTruth {
+  RadomeShape shape;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< shape frame -> file frame
+  std::size_t surface_points = 0;   ///< points on the surface (after holes, before noise)
+  std::size_t outlier_points = 0;
+  std::size_t stand_points = 0;
+  std::size_t hole_removed = 0;
+  std::size_t occluded_removed = 0;
+  std::uint64_t seed = 1;
+};
+
+struct SynthResult {
+  PointCloud cloud;  ///< file frame, with normals of the true surface for surface points
+  SynthTruth truth;
+  /// Per point: 0 surface, 1 outlier, 2 stand (so tests know which is which).
+  std::vector<std::uint8_t> label;
+};
+
+/// Deterministic: same params, same output bytes, whatever the thread count.
+SynthResult synth_radome(const SynthParams& params);
+
+/// The truth as JSON text (pretty, stable key order).
+std::string truth_to_json(const SynthTruth& truth, const SynthParams& params);
+/// Reads a truth file written by truth_to_json (throws Error naming the file on bad content).
+SynthTruth read_truth(const std::filesystem::path& path);
+
+}  // namespace cleanpath
