@@ -31,6 +31,13 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 QUIET CONFIG)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+# OpenCV: only core/imgproc/imgcodecs (Debian's per-module -dev packages ship no CMake config; the
+# libopencv-dev meta package that does would pull in all of OpenCV).
+find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(m core imgproc imgcodecs)
+  find_library(OPENCV_${m}_LIBRARY opencv_${m} REQUIRED)
+  list(APPEND OPENCV_LIBS ${OPENCV_${m}_LIBRARY})
+endforeach()
 
 add_library(cleanpath_warnings INTERFACE)
 target_compile_options(cleanpath_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -45,9 +52,9 @@ endif()
 file(GLOB_RECURSE CLEANPATH_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.cpp")
 add_library(cleanpath STATIC ${CLEANPATH_SOURCES})
 target_include_directories(cleanpath PUBLIC "${PROJECT_SOURCE_DIR}/include"
-  PRIVATE "${PROJECT_SOURCE_DIR}/src" ${NANOFLANN_INCLUDE_DIR})
+  PRIVATE "${PROJECT_SOURCE_DIR}/src" ${NANOFLANN_INCLUDE_DIR} ${OPENCV_INCLUDE_DIR})
 target_link_libraries(cleanpath PUBLIC Eigen3::Eigen TBB::tbb fmt::fmt spdlog::spdlog
-  nlohmann_json::nlohmann_json yaml-cpp PRIVATE cleanpath_warnings)
+  nlohmann_json::nlohmann_json yaml-cpp PRIVATE ${OPENCV_LIBS} cleanpath_warnings)
 target_compile_definitions(cleanpath PUBLIC CLEANPATH_VERSION="${PROJECT_VERSION}"
   SPDLOG_FMT_EXTERNAL)
 
