@@ -1,0 +1,72 @@
+#pragma once
+// Alignment (paper 2.1.3, eqs. 5-11): from a filtered scan to the part frame (align/frame.hpp):
+// +z along the radome's symmetry axis from base to apex, origin on the axis at the base plane,
+// x the azimuth zero.
+//
+// Methods (AlignParams::mode):
+//  - paper: the paper's PCA frame, eqs. 5-11: centroid, covariance, eigen-decomposition,
+//    X = 1st principal component, Y = 2nd, Z = X x Y, origin at the centroid, then the Z check
+//    m = |z_max| - |z_min| (eq. 10). Deviation: the Z correction is a proper rotation (180 deg about
+//    X), not the paper's mirror R1 = diag(1, 1, -1) (eq. 11), which no robot pose can represent.
+//  - automatic (default, beyond the paper): the axis is the PCA eigenvector whose eigenvalue stands
+//    apart from the other two (a surface of revolution has two equal eigenvalues; for a squat
+//    radome that is the 3rd component, for an elongated one the 1st), then axis direction and
+//    position are refined by fitting a surface of revolution (least squares of the distance to a
+//    fitted meridian profile, plus planarity of the base rim), which also removes the bias PCA gets
+//    from scans with one side missing. +z points from the wide open base to the apex.
+//  - x, y, z, given: a known axis direction (sign still chosen base -> apex); its position is fitted.
+// Limits: input must be in mm and contain at least kMinAlignPoints points spanning a volume (not
+// all coincident, collinear or planar). Non-revolved input (the fit RMS relative to the mean
+// radius above max_revolution_rms_ratio) is rejected in automatic mode. Deterministic: the result
+// depends only on the point positions and their order, not on the thread count.
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <optional>
+#include <string>
+
+#include "cleanpath/align/frame.hpp"
+#include "cleanpath/cloud/point_cloud.hpp"
+
+namespace cleanpath {
+
+enum class AxisMode { automatic, paper, x, y, z, given };
+
+/// Fewest points align() accepts (a profile fit needs a few points per meridian bin).
+inline constexpr std::size_t kMinAlignPoints = 100;
+
+struct AlignParams {
+  AxisMode mode = AxisMode::automatic;
+  Eigen::Vector3d given_axis = Eigen::Vector3d::UnitZ();  ///< for AxisMode::given (any length > 0)
+  /// Azimuth zero: a direction in the scan frame, projected onto the plane perpendicular to the
+  /// axis; unset = scan X, or scan Y when scan X lies within 1 deg of the axis. An explicit
+  /// reference within 1 deg of the axis is an Error.
+  std::optional<Eigen::Vector3d> azimuth_ref;
+  /// Automatic mode rejects input whose surface-of-revolution fit RMS exceeds this fraction of the
+  /// mean radius. 0.01 = 1 %: a 900 mm radome scanned with 0.3 mm noise fits to ~0.07 % and even
+  /// a coarse 1 cm-lattice real scan to well under 1 %, while a curved panel or a box is off by
+  /// several percent. Ignored when the axis is given (x, y, z, given) and in paper mode.
+  double max_revolution_rms_ratio = 0.01;
+};
+
+/// "auto" | "paper" | "x" | "y" | "z" | "ax,ay,az" (a direction, need not be unit). Throws Error
+/// for anything else (e.g. a zero vector). Other fields are taken from `base`.
+AlignParams parse_axis_spec(const std::string& spec, AlignParams base = {});
+/// "x,y,z" -> a vector (for --azimuth-ref); throws Error naming `what` on bad text or a zero vector.
+Eigen::Vector3d parse_direction(const std::string& text, const std::string& what);
+std::string axis_mode_name(AxisMode mode);  ///< "auto", "paper", "x", "y", "z", "given"
+
+/// Finds the part frame of `cloud` (positions in mm). Throws Error on degenerate input (too few
+/// points, all coincident, collinear, planar), on non-revolved input in automatic mode, and when
+/// the azimuth reference is parallel to the axis (within 1 deg).
+Frame align(const PointCloud& cloud, const AlignParams& params = {});
+
+/// The cloud expressed in the part frame (positions and normals transformed; faces kept).
+PointCloud to_part_frame(const PointCloud& cloud, const Frame& frame);
+
+/// align.json: 4x4 scan->part (row major), axis and origin in the scan frame, eigenvalues,
+/// method, fit RMS, height (pretty JSON, stable key order, ends with a newline).
+std::string frame_to_json(const Frame& frame);
+
+}  // namespace cleanpath
