@@ -1,7 +1,744 @@
-// PLACEHOLDER until the PLY helper lands its reader/writer.
+// PLY reader and writer (ascii, binary_little_endian, binary_big_endian; version 1.0).
+//
+// Reading. The header (cloud/ply_header.hpp) is checked against the file size before anything is
+// allocated: every element needs at least count x (smallest record) bytes, so a 1 KB file claiming
+// 10^12 vertices fails at once. Vertex properties used: x y z (required), nx ny nz (or
+// normal_x ...), red green blue (or r g b, diffuse_red ...), intensity (or scalar_intensity,
+// reflectance, any case); all others are read past. Colours: uchar kept, ushort divided by 257,
+// float/double taken as 0..1 and scaled to 0..255, other integer types clamped to 0..255.
+// Faces: the "face" element's vertex_indices (or vertex_index) list; polygons are fan-triangulated,
+// lists of fewer than 3 indices are skipped, an index outside the vertex element is an error.
+// Any other element (edge, material, range_grid, ...) is walked past, lists included. Points with
+// a NaN/Inf coordinate are dropped (and faces touching them). Binary vertex records of fixed size
+// are decoded in parallel over fixed chunks (memcpy fast path for x y z float32 native order).
+// Trailing bytes after the last element are ignored.
+//
+// Writing: x y z float, nx ny nz float, red green blue uchar, intensity float (those the cloud has),
+// then "face" with "list uchar int vertex_indices" (uint when indices exceed 2^31-1) for a mesh.
+// ASCII floats are printed in the shortest form that reads back bit-exact (std::to_chars). Binary
+// bodies are built in parallel in fixed chunks and written in order through AtomicFile.
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <fmt/format.h>
+
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/file.hpp"
+#include "cleanpath/core/parallel.hpp"
+#include "cloud/ply_header.hpp"
+
 namespace cleanpath {
-PointCloud read_ply(const std::filesystem::path& path, ReadReport*) { fail(path, "PLY reader not built yet"); }
-void write_ply(const std::filesystem::path& path, const PointCloud&, Encoding) { fail(path, "PLY writer not built yet"); }
+namespace fs = std::filesystem;
+using ply::Scalar;
+
+namespace {
+
+static_assert(sizeof(Eigen::Vector3f) == 12, "positions must be packed float triples");
+constexpr bool kNativeLittle = std::endian::native == std::endian::little;
+constexpr std::size_t kChunk = 1 << 16;  // records per parallel chunk (fixed: deterministic)
+
+// ---- binary values ---------------------------------------------------------------------------
+
+template <class T>
+T load(const char* p, bool swap) {
+  if constexpr (sizeof(T) == 1) {
+    T v;
+    std::memcpy(&v, p, 1);
+    return v;
+  } else {
+    using U = std::conditional_t<sizeof(T) == 2, std::uint16_t,
+                                 std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>;
+    U u;
+    std::memcpy(&u, p, sizeof u);
+    if (swap) {
+      if constexpr (sizeof(T) == 2) u = __builtin_bswap16(u);
+      else if constexpr (sizeof(T) == 4) u = __builtin_bswap32(u);
+      else u = __builtin_bswap64(u);
+    }
+    return std::bit_cast<T>(u);
+  }
 }
+
+template <class T>
+void store(char* p, T v, bool swap) {
+  if constexpr (sizeof(T) == 1) {
+    std::memcpy(p, &v, 1);
+  } else {
+    using U = std::conditional_t<sizeof(T) == 2, std::uint16_t,
+                                 std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>;
+    U u = std::bit_cast<U>(v);
+    if (swap) {
+      if constexpr (sizeof(T) == 2) u = __builtin_bswap16(u);
+      else if constexpr (sizeof(T) == 4) u = __builtin_bswap32(u);
+      else u = __builtin_bswap64(u);
+    }
+    std::memcpy(p, &u, sizeof u);
+  }
+}
+
+double load_value(const char* p, Scalar t, bool swap) {
+  switch (t) {
+    case Scalar::i8: return load<std::int8_t>(p, swap);
+    case Scalar::u8: return load<std::uint8_t>(p, swap);
+    case Scalar::i16: return load<std::int16_t>(p, swap);
+    case Scalar::u16: return load<std::uint16_t>(p, swap);
+    case Scalar::i32: return load<std::int32_t>(p, swap);
+    case Scalar::u32: return load<std::uint32_t>(p, swap);
+    case Scalar::f32: return load<float>(p, swap);
+    case Scalar::f64: return load<double>(p, swap);
+  }
+  return 0.0;
+}
+
+/// An integer-typed value (list counts, indices); t must be an integer type.
+std::int64_t load_integer(const char* p, Scalar t, bool swap) {
+  switch (t) {
+    case Scalar::i8: return load<std::int8_t>(p, swap);
+    case Scalar::u8: return load<std::uint8_t>(p, swap);
+    case Scalar::i16: return load<std::int16_t>(p, swap);
+    case Scalar::u16: return load<std::uint16_t>(p, swap);
+    case Scalar::i32: return load<std::int32_t>(p, swap);
+    case Scalar::u32: return load<std::uint32_t>(p, swap);
+    default: return 0;
+  }
+}
+
+bool finite_bits(const Eigen::Vector3f& v) {
+  // Exponent all ones = NaN or Inf. Bit test (not std::isfinite) so it vectorises.
+  const auto e = [](float f) { return (std::bit_cast<std::uint32_t>(f) & 0x7f800000u) != 0x7f800000u; };
+  return e(v.x()) & e(v.y()) & e(v.z());
+}
+
+// ---- vertex layout ---------------------------------------------------------------------------
+
+std::string lower(std::string_view s) {
+  std::string o(s);
+  for (auto& c : o) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return o;
+}
+
+/// Which vertex properties feed which attribute (indices into Element::properties, -1 = absent).
+struct VertexLayout {
+  int xyz[3] = {-1, -1, -1};
+  int normal[3] = {-1, -1, -1};
+  int color[3] = {-1, -1, -1};
+  int intensity = -1;
+  bool normals() const { return normal[0] >= 0; }
+  bool colors() const { return color[0] >= 0; }
+};
+
+/// The first name set of which all three are scalar properties of `e`, written into out[3].
+void find_triple(const ply::Element& e, std::initializer_list<std::array<const char*, 3>> sets, int out[3]) {
+  for (const auto& s : sets) {
+    int idx[3];
+    bool ok = true;
+    for (int k = 0; k < 3; ++k) {
+      idx[k] = e.find(s[static_cast<std::size_t>(k)]);
+      if (idx[k] < 0 || e.properties[static_cast<std::size_t>(idx[k])].is_list) ok = false;
+    }
+    if (ok) {
+      for (int k = 0; k < 3; ++k) out[k] = idx[k];
+      return;
+    }
+  }
+}
+
+VertexLayout vertex_layout(const fs::path& file, const ply::Element& e) {
+  VertexLayout L;
+  const char* names[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    const int i = e.find(names[k]);
+    if (i < 0)
+      fail(file, fmt::format("the vertex element has no {} property (x, y and z are required)", names[k]),
+           Location::line(e.line));
+    if (e.properties[static_cast<std::size_t>(i)].is_list)
+      fail(file, fmt::format("vertex property {} is a list, expected a scalar", names[k]), Location::line(e.line));
+    L.xyz[k] = i;
+  }
+  find_triple(e, {{"nx", "ny", "nz"}, {"normal_x", "normal_y", "normal_z"}}, L.normal);
+  find_triple(e, {{"red", "green", "blue"}, {"r", "g", "b"}, {"diffuse_red", "diffuse_green", "diffuse_blue"}},
+              L.color);
+  for (std::size_t i = 0; i < e.properties.size(); ++i) {
+    const std::string n = lower(e.properties[i].name);
+    if (!e.properties[i].is_list && (n == "intensity" || n == "scalar_intensity" || n == "reflectance")) {
+      L.intensity = static_cast<int>(i);
+      break;
+    }
+  }
+  return L;
+}
+
+std::uint8_t to_color(double v, Scalar t) {
+  if (!(v > 0.0)) return 0;  // also NaN
+  switch (t) {
+    case Scalar::u8: return static_cast<std::uint8_t>(v);
+    case Scalar::u16: return static_cast<std::uint8_t>(std::lround(v / 257.0));
+    case Scalar::f32:
+    case Scalar::f64: return static_cast<std::uint8_t>(std::lround(std::min(v, 1.0) * 255.0));
+    default: return static_cast<std::uint8_t>(std::min(v, 255.0));
+  }
+}
+
+/// Allocates the attributes the layout provides for `n` points (n checked against the file size).
+void allocate(PointCloud& c, const VertexLayout& L, std::size_t n) {
+  c.positions.resize(n);
+  if (L.normals()) c.normals.resize(n);
+  if (L.colors()) c.colors.resize(n);
+  if (L.intensity >= 0) c.intensity.resize(n);
+}
+
+// ---- the reader ------------------------------------------------------------------------------
+
+struct Reader {
+  const fs::path& file;
+  std::string_view bytes;
+  ply::Header h;
+  bool swap = false;
+  const ply::Element* vertex = nullptr;
+  VertexLayout layout;
+  std::uint64_t faces_in_file = 0;
+  std::size_t nonfinite = 0;
+  PointCloud cloud;
+
+  [[noreturn]] void fail_at_byte(std::size_t at, const std::string& what) const {
+    fail(file, what, Location::byte(at));
+  }
+
+  Reader(const fs::path& f, std::string_view b) : file(f), bytes(b) {}
+
+  /// Upper bound check of every element against the bytes after the header, before allocating:
+  /// binary records need at least min_binary_size() bytes, ascii values at least one character
+  /// and one separator (the very last may lack it).
+  void check_sizes() const {
+    const bool ascii = h.encoding == ply::Encoding::ascii;
+    const std::uint64_t avail = bytes.size() - h.data_offset + (ascii ? 1 : 0);
+    std::uint64_t need = 0;
+    for (const auto& e : h.elements) {
+      const std::uint64_t rec = ascii ? 2 * e.properties.size() : e.min_binary_size();
+      if (rec == 0 || e.count == 0) continue;
+      if (e.count > (avail - need) / rec) {
+        const std::string what = fmt::format(
+            "truncated or corrupt: the header declares {} {} records of at least {} bytes{}, but only {} bytes "
+            "follow the header{}",
+            e.count, e.name, rec, ascii ? " of text" : "", bytes.size() - h.data_offset,
+            need ? fmt::format(" (at least {} of them taken by earlier elements)", need) : "");
+        if (ascii) fail(file, what, Location::line(e.line));
+        fail_at_byte(h.data_offset, what);
+      }
+      need += e.count * rec;
+    }
+  }
+
+  /// Fixed-size records of `e` at `pos` must fit in the file (earlier lists may have used more
+  /// than their minimum).
+  void check_fits(const ply::Element& e, std::size_t pos) const {
+    const std::size_t rec = e.min_binary_size();
+    if (rec && e.count > remaining(pos) / rec)
+      fail_at_byte(pos, fmt::format("truncated: {} {} records of {} bytes need {} bytes, only {} are left", e.count,
+                                    e.name, rec, e.count * rec, remaining(pos)));
+  }
+
+  void read_header() {
+    h = ply::parse_header(file, bytes);
+    swap = (h.encoding == ply::Encoding::binary_little_endian) != kNativeLittle;
+    for (const auto& e : h.elements)
+      if (e.name == "vertex") vertex = &e;
+    if (!vertex) fail(file, "no vertex element in the PLY header", Location::line(h.data_line - 1));
+    layout = vertex_layout(file, *vertex);
+    for (const auto& e : h.elements) {
+      if (e.name != "face") continue;
+      const int fi = face_list(e);
+      if (fi < 0) continue;
+      const auto& p = e.properties[static_cast<std::size_t>(fi)];
+      if (!ply::is_integer(p.type))
+        fail(file, fmt::format("face property {} must have an integer item type, not {}", p.name,
+                               ply::scalar_name(p.type)),
+             Location::line(e.line));
+      if (vertex->count > std::numeric_limits<std::uint32_t>::max())
+        fail(file, fmt::format("{} vertices: too many for a mesh (at most 2^32-1)", vertex->count),
+             Location::line(vertex->line));
+    }
+    check_sizes();
+  }
+
+  static int face_list(const ply::Element& e) {
+    for (const char* n : {"vertex_indices", "vertex_index"}) {
+      const int i = e.find(n);
+      if (i >= 0 && e.properties[static_cast<std::size_t>(i)].is_list) return i;
+    }
+    return -1;
+  }
+
+  void add_polygon(const std::int64_t* idx, std::size_t n) {
+    for (std::size_t k = 1; k + 1 < n; ++k)
+      cloud.faces.push_back({static_cast<std::uint32_t>(idx[0]), static_cast<std::uint32_t>(idx[k]),
+                             static_cast<std::uint32_t>(idx[k + 1])});
+  }
+
+  [[noreturn]] void bad_index(std::uint64_t face, std::int64_t v, Location where) const {
+    fail(file, fmt::format("face {} has vertex index {} out of range (the file has {} vertices)", face, v,
+                           vertex->count),
+         std::move(where));
+  }
+
+  // ---- binary ----
+
+  void read_binary() {
+    std::size_t pos = h.data_offset;
+    for (const auto& e : h.elements) {
+      if (&e == vertex) pos = binary_vertices(e, pos);
+      else if (e.name == "face" && face_list(e) >= 0) pos = binary_faces(e, pos);
+      else pos = binary_skip(e, pos);
+    }
+  }
+
+  std::size_t remaining(std::size_t pos) const { return bytes.size() - pos; }
+
+  /// Steps over property `p` of record `r` of `e` at `pos` (a list: its count and items), with
+  /// bounds checks; returns the position after it.
+  std::size_t skip_property(const ply::Element& e, std::uint64_t r, const ply::Property& p, std::size_t pos) const {
+    const std::size_t head = ply::scalar_size(p.is_list ? p.count_type : p.type);
+    if (remaining(pos) < head)
+      fail_at_byte(pos, fmt::format("truncated: the file ends inside {} {} (property {})", e.name, r, p.name));
+    if (!p.is_list) return pos + head;
+    const std::int64_t n = list_length(e, r, p, pos);
+    return pos + head + static_cast<std::size_t>(n) * ply::scalar_size(p.type);
+  }
+
+  /// The count of list `p` at `pos` (its count bytes are in the file), checked: not negative and
+  /// its items fit in the file.
+  std::int64_t list_length(const ply::Element& e, std::uint64_t r, const ply::Property& p, std::size_t pos) const {
+    const std::size_t head = ply::scalar_size(p.count_type);
+    const std::int64_t n = load_integer(bytes.data() + pos, p.count_type, swap);
+    if (n < 0) fail_at_byte(pos, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name));
+    if (static_cast<std::uint64_t>(n) > (remaining(pos) - head) / ply::scalar_size(p.type))
+      fail_at_byte(pos, fmt::format("list count {} in {} {} (property {}) overruns the file ({} bytes left)", n,
+                                    e.name, r, p.name, remaining(pos) - head));
+    return n;
+  }
+
+  /// Walks one record of `e` starting at `pos`; fills `offsets` (start of each property) when
+  /// given and returns the position after the record.
+  std::size_t walk_record(const ply::Element& e, std::uint64_t r, std::size_t pos, std::vector<std::size_t>* offsets) const {
+    for (std::size_t i = 0; i < e.properties.size(); ++i) {
+      if (offsets) (*offsets)[i] = pos;
+      pos = skip_property(e, r, e.properties[i], pos);
+    }
+    return pos;
+  }
+
+  std::size_t binary_skip(const ply::Element& e, std::size_t pos) {
+    if (!e.has_lists()) {
+      check_fits(e, pos);
+      return pos + e.count * e.min_binary_size();
+    }
+    for (std::uint64_t r = 0; r < e.count; ++r) pos = walk_record(e, r, pos, nullptr);
+    return pos;
+  }
+
+  void decode_vertex(const char* rec, const std::size_t* off, std::size_t i) {
+    const auto& P = vertex->properties;
+    auto val = [&](int prop) {
+      const auto k = static_cast<std::size_t>(prop);
+      return load_value(rec + off[k], P[k].type, swap);
+    };
+    auto& pt = cloud.positions[i];
+    for (int k = 0; k < 3; ++k) pt[k] = static_cast<float>(val(layout.xyz[k]));
+    if (layout.normals())
+      for (int k = 0; k < 3; ++k) cloud.normals[i][k] = static_cast<float>(val(layout.normal[k]));
+    if (layout.colors()) {
+      std::uint8_t c[3];
+      for (int k = 0; k < 3; ++k)
+        c[k] = to_color(val(layout.color[k]), P[static_cast<std::size_t>(layout.color[k])].type);
+      cloud.colors[i] = {c[0], c[1], c[2]};
+    }
+    if (layout.intensity >= 0) cloud.intensity[i] = static_cast<float>(val(layout.intensity));
+  }
+
+  std::size_t binary_vertices(const ply::Element& e, std::size_t pos) {
+    const std::size_t n = e.count;
+    allocate(cloud, layout, n);
+    if (e.has_lists()) {  // rare: records of varying size, decoded in order
+      std::vector<std::size_t> off(e.properties.size());
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::size_t start = pos;
+        pos = walk_record(e, i, pos, &off);
+        for (auto& o : off) o -= start;
+        decode_vertex(bytes.data() + start, off.data(), i);
+        nonfinite += !finite_bits(cloud.positions[i]);
+      }
+      return pos;
+    }
+    check_fits(e, pos);
+    const std::size_t rec = e.min_binary_size();
+    std::vector<std::size_t> off(e.properties.size());
+    for (std::size_t i = 0, o = 0; i < off.size(); o += ply::scalar_size(e.properties[i].type), ++i) off[i] = o;
+    const auto& P = e.properties;
+    const auto xi = [&](int k) { return static_cast<std::size_t>(layout.xyz[k]); };
+    const bool xyz_f32 = !swap && P[xi(0)].type == Scalar::f32 && P[xi(1)].type == Scalar::f32 &&
+                         P[xi(2)].type == Scalar::f32;
+    const bool xyz_only = !layout.normals() && !layout.colors() && layout.intensity < 0;
+    const bool packed = xyz_f32 && xyz_only && rec == 12 && off[xi(0)] == 0 && off[xi(1)] == 4 && off[xi(2)] == 8;
+    const char* base = bytes.data() + pos;
+    const std::size_t chunks = chunk_count(n, kChunk);
+    std::vector<std::size_t> bad(chunks, 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t c = r.begin(); c < r.end(); ++c) {
+        const std::size_t b = c * kChunk, end = std::min(n, b + kChunk);
+        if (packed) {
+          std::memcpy(static_cast<void*>(cloud.positions.data() + b), base + b * 12, (end - b) * 12);
+        } else if (xyz_f32 && xyz_only) {
+          for (std::size_t i = b; i < end; ++i) {
+            const char* p = base + i * rec;
+            auto& v = cloud.positions[i];
+            std::memcpy(&v[0], p + off[xi(0)], 4);
+            std::memcpy(&v[1], p + off[xi(1)], 4);
+            std::memcpy(&v[2], p + off[xi(2)], 4);
+          }
+        } else {
+          for (std::size_t i = b; i < end; ++i) decode_vertex(base + i * rec, off.data(), i);
+        }
+        std::size_t k = 0;
+        for (std::size_t i = b; i < end; ++i) k += !finite_bits(cloud.positions[i]);
+        bad[c] = k;
+      }
+    });
+    for (auto k : bad) nonfinite += k;
+    return pos + n * rec;
+  }
+
+  std::size_t binary_faces(const ply::Element& e, std::size_t pos) {
+    const std::size_t fi = static_cast<std::size_t>(face_list(e));
+    const auto& fp = e.properties[fi];
+    const std::size_t isz = ply::scalar_size(fp.type);
+    faces_in_file = e.count;
+    // A triangle takes at least count + 3 indices; cap the reservation by what the file can hold.
+    cloud.faces.reserve(std::min<std::size_t>(e.count, remaining(pos) / (e.min_binary_size() + 3 * isz)));
+    const std::int64_t nv = static_cast<std::int64_t>(vertex->count);
+    std::vector<std::int64_t> idx;
+    for (std::uint64_t r = 0; r < e.count; ++r) {
+      for (std::size_t i = 0; i < e.properties.size(); ++i) {
+        const auto& p = e.properties[i];
+        if (i != fi) {
+          pos = skip_property(e, r, p, pos);
+          continue;
+        }
+        const std::size_t head = ply::scalar_size(p.count_type);
+        if (remaining(pos) < head)
+          fail_at_byte(pos, fmt::format("truncated: the file ends inside face {} (property {})", r, p.name));
+        const std::int64_t n = list_length(e, r, p, pos);
+        pos += head;
+        idx.resize(static_cast<std::size_t>(n));
+        for (std::int64_t k = 0; k < n; ++k, pos += isz) {
+          const std::int64_t v = load_integer(bytes.data() + pos, p.type, swap);
+          if (v < 0 || v >= nv) bad_index(r, v, Location::byte(pos));
+          idx[static_cast<std::size_t>(k)] = v;
+        }
+        add_polygon(idx.data(), idx.size());
+      }
+    }
+    return pos;
+  }
+
+  // ---- ascii ----
+
+  const char* cur = nullptr;
+  const char* end = nullptr;
+  std::uint64_t line = 0;
+
+  /// The next whitespace-separated token, or empty at end of file.
+  std::string_view token() {
+    while (cur < end && (*cur == ' ' || *cur == '\t' || *cur == '\r' || *cur == '\n' || *cur == '\v' || *cur == '\f')) {
+      if (*cur == '\n') ++line;
+      ++cur;
+    }
+    const char* b = cur;
+    while (cur < end && !(*cur == ' ' || *cur == '\t' || *cur == '\r' || *cur == '\n' || *cur == '\v' || *cur == '\f'))
+      ++cur;
+    return {b, static_cast<std::size_t>(cur - b)};
+  }
+
+  std::string_view need_token(const ply::Element& e, std::uint64_t r, const ply::Property& p) {
+    const auto t = token();
+    if (t.empty())
+      fail(file, fmt::format("truncated: the file ends inside {} {} (property {}; the header declares {})", e.name, r,
+                             p.name, e.count),
+           Location::line(line));
+    return t;
+  }
+
+  [[noreturn]] void bad_number(std::string_view t, const ply::Element& e, std::uint64_t r, const ply::Property& p,
+                               const char* expected) const {
+    std::string shown(t.substr(0, 40));
+    for (auto& c : shown)
+      if (static_cast<unsigned char>(c) < 32 || c == 127) c = '?';
+    fail(file, fmt::format("bad number '{}' in {} {} (property {}, expected {})", shown, e.name, r, p.name, expected),
+         Location::line(line));
+  }
+
+  double number(std::string_view t, Scalar type, const ply::Element& e, std::uint64_t r, const ply::Property& p) {
+    const char* b = t.data();
+    const char* z = t.data() + t.size();
+    if (b < z && *b == '+' && z - b > 1 && *(b + 1) != '-') ++b;
+    if (type == Scalar::f32) {
+      float f;
+      const auto res = std::from_chars(b, z, f);
+      if (res.ptr == z && res.ec == std::errc{}) return f;
+      if (res.ptr != z || res.ec != std::errc::result_out_of_range) bad_number(t, e, r, p, "a number");
+      return static_cast<float>(std::strtod(std::string(b, z).c_str(), nullptr));  // underflow / overflow
+    }
+    double d;
+    const auto res = std::from_chars(b, z, d);
+    if (res.ptr == z && res.ec == std::errc{}) return d;
+    if (res.ptr != z || res.ec != std::errc::result_out_of_range) bad_number(t, e, r, p, "a number");
+    return std::strtod(std::string(b, z).c_str(), nullptr);
+  }
+
+  std::int64_t integer(std::string_view t, const ply::Element& e, std::uint64_t r, const ply::Property& p) {
+    std::int64_t v;
+    const char* b = t.data();
+    const char* z = t.data() + t.size();
+    if (b < z && *b == '+') ++b;
+    const auto res = std::from_chars(b, z, v);
+    if (res.ptr != z || res.ec != std::errc{}) bad_number(t, e, r, p, "an integer");
+    return v;
+  }
+
+  std::int64_t list_count(const ply::Element& e, std::uint64_t r, const ply::Property& p) {
+    const std::int64_t n = integer(need_token(e, r, p), e, r, p);
+    if (n < 0) fail(file, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name),
+                    Location::line(line));
+    if (static_cast<std::uint64_t>(n) > static_cast<std::uint64_t>(end - cur) / 2 + 1)
+      fail(file, fmt::format("list count {} in {} {} (property {}) overruns the file ({} bytes left)", n, e.name, r,
+                             p.name, end - cur),
+           Location::line(line));
+    return n;
+  }
+
+  void read_ascii() {
+    cur = bytes.data() + h.data_offset;
+    end = bytes.data() + bytes.size();
+    line = h.data_line;
+    std::vector<double> vals;
+    std::vector<std::int64_t> idx;
+    const std::int64_t nv = static_cast<std::int64_t>(vertex->count);
+    for (const auto& e : h.elements) {
+      const bool is_vertex = &e == vertex;
+      const int fi = e.name == "face" ? face_list(e) : -1;
+      if (is_vertex) allocate(cloud, layout, e.count);
+      if (fi >= 0) {
+        faces_in_file = e.count;
+        cloud.faces.reserve(std::min<std::size_t>(e.count, static_cast<std::size_t>(end - cur) / 8));
+      }
+      vals.assign(e.properties.size(), 0.0);
+      for (std::uint64_t r = 0; r < e.count; ++r) {
+        for (std::size_t i = 0; i < e.properties.size(); ++i) {
+          const auto& p = e.properties[i];
+          if (!p.is_list) {
+            vals[i] = number(need_token(e, r, p), p.type, e, r, p);
+            continue;
+          }
+          const std::int64_t n = list_count(e, r, p);
+          const bool indices = static_cast<int>(i) == fi;
+          if (indices) idx.resize(static_cast<std::size_t>(n));
+          for (std::int64_t k = 0; k < n; ++k) {
+            const auto t = need_token(e, r, p);
+            if (indices) {
+              const std::int64_t v = integer(t, e, r, p);
+              if (v < 0 || v >= nv) bad_index(r, v, Location::line(line));
+              idx[static_cast<std::size_t>(k)] = v;
+            } else {
+              number(t, p.type, e, r, p);
+            }
+          }
+          if (indices) add_polygon(idx.data(), idx.size());
+        }
+        if (is_vertex) store_vertex(vals, r);
+      }
+    }
+  }
+
+  void store_vertex(const std::vector<double>& v, std::size_t i) {
+    auto at = [&](int k) { return v[static_cast<std::size_t>(k)]; };
+    for (int k = 0; k < 3; ++k) cloud.positions[i][k] = static_cast<float>(at(layout.xyz[k]));
+    if (layout.normals())
+      for (int k = 0; k < 3; ++k) cloud.normals[i][k] = static_cast<float>(at(layout.normal[k]));
+    if (layout.colors()) {
+      std::uint8_t c[3];
+      for (int k = 0; k < 3; ++k)
+        c[k] = to_color(at(layout.color[k]), vertex->properties[static_cast<std::size_t>(layout.color[k])].type);
+      cloud.colors[i] = {c[0], c[1], c[2]};
+    }
+    if (layout.intensity >= 0) cloud.intensity[i] = static_cast<float>(at(layout.intensity));
+    nonfinite += !finite_bits(cloud.positions[i]);
+  }
+};
+
+// ---- the writer ------------------------------------------------------------------------------
+
+std::string header_text(const PointCloud& c, const char* format, const char* index_type) {
+  std::string s = fmt::format("ply\nformat {} 1.0\ncomment generated by cleanpath {}\nelement vertex {}\n", format,
+                              CLEANPATH_VERSION, c.size());
+  s += "property float x\nproperty float y\nproperty float z\n";
+  if (c.has_normals()) s += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (c.has_colors()) s += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (c.has_intensity()) s += "property float intensity\n";
+  if (c.is_mesh()) s += fmt::format("element face {}\nproperty list uchar {} vertex_indices\n", c.faces.size(), index_type);
+  s += "end_header\n";
+  return s;
+}
+
+/// Writes `n` items in groups of chunks: fill(c, b, e, out) renders items [b, e) of chunk c into
+/// `out` (a string per chunk); chunks of a group are rendered in parallel and written in order.
+template <class Fill>
+void write_chunked(AtomicFile& f, std::size_t n, std::size_t chunk, Fill fill) {
+  const std::size_t chunks = chunk_count(n, chunk);
+  const std::size_t group = 64;
+  std::vector<std::string> out(std::min(group, chunks));
+  for (std::size_t g = 0; g < chunks; g += group) {
+    const std::size_t ge = std::min(chunks, g + group);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(g, ge, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t c = r.begin(); c < r.end(); ++c)
+        fill(c * chunk, std::min(n, (c + 1) * chunk), out[c - g]);
+    });
+    for (std::size_t c = g; c < ge; ++c) f.write(out[c - g]);
+  }
+}
+
+void write_binary(AtomicFile& f, const PointCloud& c, bool big, bool uint_index) {
+  const bool swap = big == kNativeLittle;
+  const std::size_t rec = 12 + (c.has_normals() ? 12 : 0) + (c.has_colors() ? 3 : 0) + (c.has_intensity() ? 4 : 0);
+  if (rec == 12 && !swap) {
+    f.write(c.positions.data(), c.size() * 12);
+  } else {
+    write_chunked(f, c.size(), kChunk, [&](std::size_t b, std::size_t e, std::string& s) {
+      s.resize((e - b) * rec);
+      char* p = s.data();
+      for (std::size_t i = b; i < e; ++i) {
+        for (int k = 0; k < 3; ++k, p += 4) store<float>(p, c.positions[i][k], swap);
+        if (c.has_normals())
+          for (int k = 0; k < 3; ++k, p += 4) store<float>(p, c.normals[i][k], swap);
+        if (c.has_colors()) {
+          *p++ = static_cast<char>(c.colors[i].r);
+          *p++ = static_cast<char>(c.colors[i].g);
+          *p++ = static_cast<char>(c.colors[i].b);
+        }
+        if (c.has_intensity()) {
+          store<float>(p, c.intensity[i], swap);
+          p += 4;
+        }
+      }
+    });
+  }
+  if (!c.is_mesh()) return;
+  write_chunked(f, c.faces.size(), kChunk, [&](std::size_t b, std::size_t e, std::string& s) {
+    s.resize((e - b) * 13);
+    char* p = s.data();
+    for (std::size_t i = b; i < e; ++i) {
+      *p++ = 3;
+      for (int k = 0; k < 3; ++k, p += 4) {
+        const std::uint32_t v = c.faces[i][static_cast<std::size_t>(k)];
+        if (uint_index) store<std::uint32_t>(p, v, swap);
+        else store<std::int32_t>(p, static_cast<std::int32_t>(v), swap);
+      }
+    }
+  });
+}
+
+char* put(char* p, float v) { return std::to_chars(p, p + 32, v).ptr; }
+char* put(char* p, unsigned v) { return std::to_chars(p, p + 16, v).ptr; }
+
+void write_ascii(AtomicFile& f, const PointCloud& c) {
+  write_chunked(f, c.size(), kChunk / 4, [&](std::size_t b, std::size_t e, std::string& s) {
+    s.resize((e - b) * (10 * 32 + 3 * 4 + 1));
+    char* p = s.data();
+    for (std::size_t i = b; i < e; ++i) {
+      p = put(p, c.positions[i].x());
+      *p++ = ' ';
+      p = put(p, c.positions[i].y());
+      *p++ = ' ';
+      p = put(p, c.positions[i].z());
+      if (c.has_normals())
+        for (int k = 0; k < 3; ++k) {
+          *p++ = ' ';
+          p = put(p, c.normals[i][k]);
+        }
+      if (c.has_colors())
+        for (unsigned v : {unsigned{c.colors[i].r}, unsigned{c.colors[i].g}, unsigned{c.colors[i].b}}) {
+          *p++ = ' ';
+          p = put(p, v);
+        }
+      if (c.has_intensity()) {
+        *p++ = ' ';
+        p = put(p, c.intensity[i]);
+      }
+      *p++ = '\n';
+    }
+    s.resize(static_cast<std::size_t>(p - s.data()));
+  });
+  write_chunked(f, c.faces.size(), kChunk / 4, [&](std::size_t b, std::size_t e, std::string& s) {
+    s.resize((e - b) * (2 + 3 * 11 + 1));
+    char* p = s.data();
+    for (std::size_t i = b; i < e; ++i) {
+      *p++ = '3';
+      for (auto v : c.faces[i]) {
+        *p++ = ' ';
+        p = put(p, unsigned{v});
+      }
+      *p++ = '\n';
+    }
+    s.resize(static_cast<std::size_t>(p - s.data()));
+  });
+}
+
+}  // namespace
+
+PointCloud read_ply(const fs::path& path, ReadReport* report) {
+  const MappedFile mf(path);
+  Reader rd(path, mf.view());
+  rd.read_header();
+  if (rd.h.encoding == ply::Encoding::ascii) rd.read_ascii();
+  else rd.read_binary();
+  if (rd.nonfinite > 0) drop_non_finite(rd.cloud);
+  if (report) {
+    report->format = std::string("ply ") + ply::encoding_name(rd.h.encoding);
+    report->fields.clear();
+    for (const auto& p : rd.vertex->properties) report->fields.push_back(p.name);
+    report->points_in_file = rd.vertex->count;
+    report->non_finite_dropped = rd.nonfinite;
+    report->faces_in_file = rd.faces_in_file;
+  }
+  return std::move(rd.cloud);
+}
+
+void write_ply(const fs::path& path, const PointCloud& cloud, Encoding encoding) {
+  if (encoding == Encoding::binary_compressed)
+    fail(path, "PLY has no compressed encoding (use ascii, binary or binary_big_endian)");
+  if (!cloud.consistent())
+    fail(path, "cannot write an inconsistent cloud (attribute sizes differ from the point count, or a face "
+               "indexes a missing point)");
+  const bool uint_index = cloud.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
+  const char* format = encoding == Encoding::ascii             ? "ascii"
+                       : encoding == Encoding::binary_big_endian ? "binary_big_endian"
+                                                                 : "binary_little_endian";
+  AtomicFile f(path);
+  f.write(header_text(cloud, format, uint_index ? "uint" : "int"));
+  if (encoding == Encoding::ascii) write_ascii(f, cloud);
+  else write_binary(f, cloud, encoding == Encoding::binary_big_endian, uint_index);
+  f.commit();
+}
+
+}  // namespace cleanpath
