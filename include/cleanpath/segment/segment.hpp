@@ -1,0 +1,95 @@
+#pragma once
+// Segmentation (paper 2.2): the aligned radome cloud is cut into height layers and each layer
+// into angular sectors; a (layer, sector) cell is a slice, one patch of surface that the laser
+// cleans from one cleaning point. The result is the paper's slice database S = {s1 ... si}.
+//
+// Input frame: the PART frame of align/frame.hpp (+z the symmetry axis from base to apex, the
+// axis through x = y = 0, azimuth zero along +x). Units: mm, radians.
+//
+// Layering (paper 2.2.1, "Slicing in the Z-axis direction"):
+//  - Layering::paper: layer height dh = p * cos(theta) with p = h * (1 - overlap); G = ceil(H / dh)
+//    layers from the lowest to the highest point, points assigned by z.
+//  - Layering::adaptive (default, beyond the paper): the meridian profile r(z) is measured from the
+//    cloud (segment/layers.hpp) and the boundaries are placed at equal slant height (arc length
+//    along the meridian) p' = S / ceil(S / p) <= p, where S is the meridian length from the base
+//    to the apex. The apex cap is the last layer (it has slant height p' too).
+// Sectors (paper 2.2.1, "Projection-based point cloud segmentation", Figs. 6-7): per layer the
+// points are projected onto XY into an image of `pixel_mm` pixels, binarised, closed
+// (morphology), and the ring's outer contour gives the circumference W; n = ceil(W / w') sectors
+// with w' = w * (1 - overlap), alpha = 2 pi / n, sector k covering azimuth [k alpha, (k+1) alpha).
+// Points are labelled through the label image (Labelling::projection, the paper's method) or
+// directly by atan2 about the axis (Labelling::polar). See segment/projection.hpp.
+// Slices with fewer than min_points points are merged into a neighbour (segment/merge rules in
+// segment.cpp), and every merge is reported in Slices::merged_notes.
+//
+// Deterministic: the same cloud and params give the same Slices whatever the thread count.
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cleanpath/cloud/point_cloud.hpp"
+
+namespace cleanpath {
+
+enum class Layering { paper, adaptive };
+enum class Labelling { projection, polar };
+
+/// "paper" | "adaptive"; throws Error naming the key segment.layering otherwise.
+Layering parse_layering(const std::string& name);
+std::string layering_name(Layering l);
+/// "projection" | "polar"; throws Error naming the key segment.labelling otherwise.
+Labelling parse_labelling(const std::string& name);
+std::string labelling_name(Labelling l);
+
+struct SegmentParams {
+  Layering layering = Layering::adaptive;
+  double h_mm = 100.0;                             ///< laser cleaning range along the meridian (band slant height)
+  double theta_rad = 36.87 * 3.14159265358979323846 / 180.0;  ///< paper mode only: the paper's experiment
+  double overlap = 0.0;                            ///< 0 <= overlap < 1: fraction of h and w shared by neighbours
+  /// Projection image pixel (mm). The image method mislabels points in a strip about pixel/4 wide
+  /// along every sector border (about 0.3 * pixel / w of the points: 0.07 % at 0.25 mm and
+  /// w = 100 mm); 0.25 mm keeps it below 0.1 %. Images are limited to 8192 pixels a side (the
+  /// pixel grows, with a warning, for a larger part).
+  double pixel_mm = 0.25;
+  double w_mm = 100.0;                             ///< horizontal (circumferential) cleaning range
+  int min_points = 30;                             ///< fewer points than this cannot carry a plane fit: merged
+  Labelling labelling = Labelling::projection;
+};
+
+/// Throws Error (message naming the segment.* key and the value) when a parameter is out of range:
+/// h <= 0, theta outside [0, 90 deg), overlap outside [0, 1), pixel <= 0, w <= 0, min_points < 1,
+/// or any non-finite value.
+void validate(const SegmentParams& params);
+
+struct Layer {
+  int index = 0;
+  double z_min = 0, z_max = 0;     ///< height range (mm); points with z_min <= z < z_max (first/last open)
+  double circumference_mm = 0;     ///< W: from the ring's outer contour (see projection.hpp)
+  int sectors = 0;                 ///< n = ceil(W / w')
+  double slant_mm = 0;             ///< meridian arc length of the band, from the measured profile
+};
+
+struct Slice {
+  int id = 0;                            ///< 0-based, consecutive, ordered by (layer, sector)
+  int layer = 0;
+  int sector = 0;                        ///< first sector of the slice (0-based)
+  std::vector<std::uint32_t> points;     ///< indices into the input cloud, ascending
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< mean of the points (paper eq. 12)
+  double area_mm2 = 0;                   ///< surface area of the patch from the measured profile
+  double angle_min = 0, angle_max = 0;   ///< azimuth range (rad), 0 <= angle_min < 2 pi, angle_max > angle_min (may exceed 2 pi when merged across 0)
+};
+
+struct Slices {
+  std::vector<Layer> layers;
+  std::vector<Slice> slices;
+  std::vector<std::int32_t> point_slice;   ///< slice id of every input point (all >= 0)
+  std::vector<std::string> merged_notes;   ///< one line per merge / empty sector
+};
+
+/// Segments a cloud in the part frame. Throws Error for bad params (validate) or an empty cloud.
+Slices segment(const PointCloud& part_cloud, const SegmentParams& params);
+
+}  // namespace cleanpath
