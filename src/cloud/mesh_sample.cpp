@@ -1,0 +1,132 @@
+// Area-uniform random sampling of a triangle mesh (turns STL / OBJ / PLY meshes into scans).
+//
+// Sample k picks triangle t with probability A_t / sum(A) (inverse CDF over the cumulative areas,
+// so zero-area triangles are never picked), then the point
+//   p = (1 - sqrt(u1)) a + sqrt(u1) (1 - u2) b + sqrt(u1) u2 c,   u1, u2 ~ U[0, 1)
+// which is uniform over the triangle (Osada et al. 2002, "Shape distributions", eq. 1). Normals are
+// the face normal (b - a) x (c - a), normalised (right-hand winding); colours and intensity are
+// interpolated with the same barycentric weights when the mesh has them.
+//
+// Determinism: the three uniforms of sample k come from a counter-based generator (SplitMix64
+// keyed by (seed, k)), so sample k is the same whatever the thread count or chunking.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "cleanpath/cloud/io.hpp"
+#include "cleanpath/core/error.hpp"
+
+namespace cleanpath {
+namespace {
+
+constexpr double kMaxSamples = 1e9;  // 24 GB of positions + normals: beyond any workstation
+constexpr std::size_t kGrain = 1 << 14;
+
+std::uint64_t splitmix(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+/// A short SplitMix64 stream for one sample.
+struct Stream {
+  std::uint64_t state;
+  double uniform() {  // [0, 1), 53 random bits
+    state += 0x9e3779b97f4a7c15ull;
+    return static_cast<double>(splitmix(state) >> 11) * 0x1.0p-53;
+  }
+};
+
+double triangle_area(const PointCloud& m, const Triangle& f) {
+  const Eigen::Vector3d a = m.positions[f[0]].cast<double>();
+  const Eigen::Vector3d n = (m.positions[f[1]].cast<double>() - a).cross(m.positions[f[2]].cast<double>() - a);
+  const double area = 0.5 * n.norm();
+  return std::isfinite(area) ? area : 0.0;
+}
+
+}  // namespace
+
+PointCloud sample_mesh(const PointCloud& mesh, const MeshSampleParams& params) {
+  if (!mesh.is_mesh()) fail("mesh sampling: the input has no faces");
+  if (!mesh.consistent()) fail("mesh sampling: the mesh's faces or attributes do not match its points");
+  if (!(params.density_per_mm2 >= 0.0) || !std::isfinite(params.density_per_mm2))
+    fail(fmt::format("mesh sampling: the density must be a finite number >= 0 (got {})", params.density_per_mm2));
+
+  const std::size_t nf = mesh.faces.size();
+  std::vector<double> area(nf);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, kGrain), [&](const auto& r) {
+    for (std::size_t t = r.begin(); t < r.end(); ++t) area[t] = triangle_area(mesh, mesh.faces[t]);
+  });
+  std::vector<double> cdf(nf);
+  double total = 0.0;
+  std::size_t last_positive = 0;
+  for (std::size_t t = 0; t < nf; ++t) {  // sequential: the same sums for any thread count
+    total += area[t];
+    cdf[t] = total;
+    if (area[t] > 0.0) last_positive = t;
+  }
+  if (!(total > 0.0)) fail(fmt::format("mesh sampling: the mesh's {} faces have zero total area", nf));
+
+  const double density =
+      params.density_per_mm2 > 0.0 ? params.density_per_mm2 : (params.points > 0 ? 0.0 : 1.0);
+  const double wanted = density > 0.0 ? std::round(density * total) : static_cast<double>(params.points);
+  if (wanted > kMaxSamples)
+    fail(fmt::format("mesh sampling: {:.4g} points requested ({:.6g} mm² at {:g} per mm²); at most {:.0e}: "
+                     "lower --sample-density or give --sample-points",
+                     wanted, total, density, kMaxSamples));
+  if (wanted < 1.0)
+    fail(fmt::format("mesh sampling: {:g} points per mm² over {:.6g} mm² gives no points; raise "
+                     "--sample-density (or check --units)",
+                     density, total));
+  const std::size_t n = static_cast<std::size_t>(wanted);
+
+  PointCloud out;
+  out.positions.resize(n);
+  out.normals.resize(n);
+  const bool col = mesh.has_colors(), inten = mesh.has_intensity();
+  if (col) out.colors.resize(n);
+  if (inten) out.intensity.resize(n);
+  const std::uint64_t key = splitmix(params.seed ^ 0x6a09e667f3bcc909ull);
+
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const auto& r) {
+    for (std::size_t k = r.begin(); k < r.end(); ++k) {
+      Stream rng{splitmix(key ^ splitmix(static_cast<std::uint64_t>(k)))};
+      const double pick = rng.uniform() * total;
+      std::size_t t = static_cast<std::size_t>(std::upper_bound(cdf.begin(), cdf.end(), pick) - cdf.begin());
+      if (t >= nf) t = last_positive;  // pick rounded up to the total
+      const Triangle& f = mesh.faces[t];
+      const double s = std::sqrt(rng.uniform());
+      const double u2 = rng.uniform();
+      const double w0 = 1.0 - s, w1 = s * (1.0 - u2), w2 = s * u2;
+      const Eigen::Vector3d a = mesh.positions[f[0]].cast<double>();
+      const Eigen::Vector3d b = mesh.positions[f[1]].cast<double>();
+      const Eigen::Vector3d c = mesh.positions[f[2]].cast<double>();
+      out.positions[k] = (w0 * a + w1 * b + w2 * c).cast<float>();
+      out.normals[k] = (b - a).cross(c - a).normalized().cast<float>();
+      if (col) {
+        const Rgb& c0 = mesh.colors[f[0]];
+        const Rgb& c1 = mesh.colors[f[1]];
+        const Rgb& c2 = mesh.colors[f[2]];
+        auto mix = [&](std::uint8_t x0, std::uint8_t x1, std::uint8_t x2) {
+          const double v = w0 * x0 + w1 * x1 + w2 * x2;
+          return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0l, 255l));
+        };
+        out.colors[k] = Rgb{mix(c0.r, c1.r, c2.r), mix(c0.g, c1.g, c2.g), mix(c0.b, c1.b, c2.b)};
+      }
+      if (inten)
+        out.intensity[k] = static_cast<float>(w0 * mesh.intensity[f[0]] + w1 * mesh.intensity[f[1]] +
+                                              w2 * mesh.intensity[f[2]]);
+    }
+  });
+  return out;
+}
+
+}  // namespace cleanpath
