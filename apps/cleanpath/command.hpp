@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cleanpath/cloud/io.hpp"
+#include "cleanpath/job/config.hpp"
 
 namespace cleanpath::cli {
 
@@ -50,6 +51,15 @@ struct ReadCli {
 };
 void add_read_options(CLI::App& app, ReadCli& r);
 ReadOptions to_read_options(const ReadCli& r);
+
+/// The job options of every command that runs stages: -c job.yaml and repeatable --set key=value.
+struct JobCli {
+  std::string file;
+  std::vector<std::string> sets;
+};
+void add_job_options(CLI::App& app, JobCli& j);
+/// The defaults, then the file (if given), then each --set in order.
+JobConfig load_job(const JobCli& j);
 
 /// Print to stdout unless -q.
 void out(const std::string& text);

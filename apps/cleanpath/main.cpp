@@ -62,6 +62,18 @@ ReadOptions to_read_options(const ReadCli& r) {
   return o;
 }
 
+void add_job_options(CLI::App& app, JobCli& j) {
+  app.add_option("-c,--config", j.file, "Job file (YAML); every key has a default (cleanpath job --print-default)");
+  app.add_option("--set", j.sets, "Override one job key, e.g. --set segment.h_mm=80 (repeatable)")
+      ->take_all()->allow_extra_args(false);
+}
+
+JobConfig load_job(const JobCli& j) {
+  JobConfig job = j.file.empty() ? JobConfig{} : cleanpath::load_job(j.file);
+  for (const auto& s : j.sets) apply_override(job, s);
+  return job;
+}
+
 }  // namespace cleanpath::cli
 
 namespace {
