@@ -8,7 +8,8 @@ target_link_libraries(cleanpath_test_support PUBLIC cleanpath GTest::gtest clean
 target_compile_definitions(cleanpath_test_support PUBLIC
   CLEANPATH_SHARED_DIR="${CLEANPATH_SHARED_DIR}"
   CLEANPATH_CLI="$<TARGET_FILE:cleanpath_cli>"
-  CLEANPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  CLEANPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CLEANPATH_VERSION_TEST="${PROJECT_VERSION}")
 
 # One GoogleTest executable per tests/<stage>/test_*.cpp, mirroring the stages.
 file(GLOB_RECURSE CLEANPATH_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp")
