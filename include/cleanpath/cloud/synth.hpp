@@ -67,6 +67,8 @@ struct SynthTruth {
   std::size_t hole_removed = 0;
   std::size_t occluded_removed = 0;
   std::uint64_t seed = 1;
+  std::vector<Eigen::Vector3d> hole_centres;  ///< shape frame; surface points within hole_radius_mm were removed
+  std::vector<Eigen::Vector3d> stations;      ///< shape frame; scanner stations (empty when views = 0)
 };
 
 struct SynthResult {
@@ -76,8 +78,14 @@ struct SynthResult {
   std::vector<std::uint8_t> label;
 };
 
-/// Deterministic: same params, same output bytes, whatever the thread count.
+/// Deterministic: same params, same output bytes, whatever the thread count. Throws Error for bad
+/// params (sizes <= 0, fractions outside [0, 1), views < 0, more than 100 M points, bad pose).
 SynthResult synth_radome(const SynthParams& params);
+
+/// The pose a SynthParams::pose string means (shape frame -> file frame): "identity", "random"
+/// (rotation uniform on SO(3), translation uniform in +-2000 mm per axis, from `seed`) or
+/// "rx,ry,rz,tx,ty,tz" (degrees, mm; R = Rz * Ry * Rx). Throws Error for anything else.
+Eigen::Isometry3d synth_pose(const std::string& pose, std::uint64_t seed);
 
 /// The truth as JSON text (pretty, stable key order).
 std::string truth_to_json(const SynthTruth& truth, const SynthParams& params);
