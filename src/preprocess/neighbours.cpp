@@ -1,5 +1,518 @@
-// PLACEHOLDER: the preprocess helper replaces this with the one neighbour engine.
+// The neighbour engine: a uniform cell grid for batch queries, a lazily built nanoflann k-d tree for
+// single queries and for the batch queries the grid cannot answer cheaply. See neighbours.hpp.
 #include "cleanpath/preprocess/neighbours.hpp"
+
+#include <nanoflann.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+#include "cleanpath/core/error.hpp"
+#include "cleanpath/core/progress.hpp"
+#include "radix_sort.hpp"
+
 namespace cleanpath {
-double median_nn_spacing(const PointCloud&, std::size_t) { return 0.0; }
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::uint32_t kNoIndex = std::numeric_limits<std::uint32_t>::max();
+/// Mean points per occupied cell the automatic cell size aims at.
+constexpr double kTargetPerCell = 8.0;
+/// Largest block half-width (in cells) a batch kNN query tries before the k-d tree.
+constexpr std::int64_t kMaxRing = 4;
+
+inline bool nb_less(const Neighbour& a, const Neighbour& b) {
+  return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
 }
+
+/// The distance formula of the whole engine (and of the tests' brute force).
+inline double dist2(double ax, double ay, double az, double bx, double by, double bz) {
+  const double dx = ax - bx, dy = ay - by, dz = az - bz;
+  return dx * dx + dy * dy + dz * dz;
+}
+
+/// A pruning bound a hair above d2, so that rounding in the tree's incremental box distances and
+/// exact ties never prune a point that belongs in the answer.
+inline double slack(double d2) { return std::nextafter(d2 * (1.0 + 1e-9), kInf); }
+
+struct TreeAdaptor {
+  const float* xyz = nullptr;
+  std::size_t n = 0;
+  std::size_t kdtree_get_point_count() const { return n; }
+  double kdtree_get_pt(std::uint32_t i, std::size_t d) const { return xyz[3 * std::size_t{i} + d]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const { return false; }
+};
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<
+    nanoflann::L2_Simple_Adaptor<double, TreeAdaptor, double, std::uint32_t>, TreeAdaptor, 3,
+    std::uint32_t>;
+
+/// nanoflann result set keeping exactly the k best by (dist2, index), excluding one index.
+class ExactKnnSet {
+ public:
+  using DistanceType = double;
+  using IndexType = std::uint32_t;
+  ExactKnnSet(std::size_t k, std::uint32_t exclude, std::vector<Neighbour>& out)
+      : k_(k), exclude_(exclude), out_(out) {
+    out_.clear();
+  }
+  std::size_t size() const { return out_.size(); }
+  bool full() const { return out_.size() == k_; }
+  double worstDist() const { return full() ? slack(out_.back().dist2) : kInf; }
+  bool addPoint(double d2, std::uint32_t index) {
+    if (index == exclude_) return true;
+    const Neighbour nb{index, d2};
+    if (full()) {
+      if (!nb_less(nb, out_.back())) return true;
+      out_.pop_back();
+    }
+    out_.insert(std::upper_bound(out_.begin(), out_.end(), nb, nb_less), nb);
+    return true;
+  }
+
+ private:
+  std::size_t k_;
+  std::uint32_t exclude_;
+  std::vector<Neighbour>& out_;
+};
+
+/// nanoflann result set collecting every point with dist2 <= r2, excluding one index.
+class ExactRadiusSet {
+ public:
+  using DistanceType = double;
+  using IndexType = std::uint32_t;
+  ExactRadiusSet(double r2, std::uint32_t exclude, std::vector<Neighbour>& out)
+      : r2_(r2), worst_(slack(r2)), exclude_(exclude), out_(out) {
+    out_.clear();
+  }
+  std::size_t size() const { return out_.size(); }
+  bool full() const { return true; }
+  double worstDist() const { return worst_; }
+  bool addPoint(double d2, std::uint32_t index) {
+    if (d2 <= r2_ && index != exclude_) out_.push_back({index, d2});
+    return true;
+  }
+
+ private:
+  double r2_, worst_;
+  std::uint32_t exclude_;
+  std::vector<Neighbour>& out_;
+};
+
+/// Per-task scratch buffers of the batch queries.
+struct Scratch {
+  std::vector<double> x, y, z;
+  std::vector<std::uint32_t> id;
+  std::vector<Neighbour> buf;
+  std::vector<std::uint32_t> pending, failed;
+  std::vector<Neighbour> tree_out;
+};
+
+}  // namespace
+
+struct NeighbourIndex::Impl {
+  std::size_t n = 0;
+  std::vector<float> xyz;  // original order, for the tree and single queries
+
+  // The grid: cell (ix, iy, iz) = floor((p - origin) / cell), key = ix + nx * (iy + ny * iz).
+  double cell = 1.0;
+  double ox = 0, oy = 0, oz = 0;
+  std::int64_t nx = 1, ny = 1, nz = 1;
+  double eps = 0;                      // absolute slack of the "strictly inside the block" test
+  std::vector<std::uint64_t> keys;     // occupied cells, ascending
+  std::vector<std::uint32_t> start;    // keys.size() + 1 offsets into pos / idx
+  std::vector<float> pos;              // positions in cell order (3 per point)
+  std::vector<std::uint32_t> idx;      // original index of each slot
+
+  mutable std::once_flag tree_once;
+  mutable std::unique_ptr<TreeAdaptor> adaptor;
+  mutable std::unique_ptr<Tree> tree;
+
+  const Tree& get_tree() const {
+    std::call_once(tree_once, [this] {
+      adaptor = std::make_unique<TreeAdaptor>(TreeAdaptor{xyz.data(), n});
+      tree = std::make_unique<Tree>(3, *adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    });
+    return *tree;
+  }
+
+  std::int64_t cell_of(double v, double o, std::int64_t count) const {
+    const double f = std::floor((v - o) / cell);
+    if (!(f >= 0)) return 0;
+    return f >= static_cast<double>(count - 1) ? count - 1 : static_cast<std::int64_t>(f);
+  }
+
+  /// Buckets the points with cell edge c. False when the grid would need more than 2^62 cells.
+  bool build_grid(double c, double minx, double miny, double minz, double maxx, double maxy,
+                  double maxz) {
+    cell = c;
+    ox = minx, oy = miny, oz = minz;
+    const double fx = std::floor((maxx - minx) / c) + 1, fy = std::floor((maxy - miny) / c) + 1,
+                 fz = std::floor((maxz - minz) / c) + 1;
+    if (!(fx * fy * fz < 4.0e18)) return false;
+    nx = static_cast<std::int64_t>(fx), ny = static_cast<std::int64_t>(fy),
+    nz = static_cast<std::int64_t>(fz);
+    eps = 1e-9 * c + 1e-13 * (std::abs(minx) + std::abs(miny) + std::abs(minz) + (maxx - minx) +
+                              (maxy - miny) + (maxz - minz));
+    std::vector<std::uint64_t> k(n);
+    std::vector<std::uint32_t> order(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        const std::int64_t ix = cell_of(xyz[3 * i], ox, nx), iy = cell_of(xyz[3 * i + 1], oy, ny),
+                           iz = cell_of(xyz[3 * i + 2], oz, nz);
+        k[i] = static_cast<std::uint64_t>(ix + nx * (iy + ny * iz));
+        order[i] = static_cast<std::uint32_t>(i);
+      }
+    });
+    detail::radix_sort_pairs(k, order, static_cast<std::uint64_t>(nx * ny * nz - 1));
+    keys.clear();
+    start.clear();
+    for (std::size_t i = 0; i < n; ++i)
+      if (i == 0 || k[i] != k[i - 1]) {
+        keys.push_back(k[i]);
+        start.push_back(static_cast<std::uint32_t>(i));
+      }
+    start.push_back(static_cast<std::uint32_t>(n));
+    pos.resize(3 * n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& r) {
+      for (std::size_t s = r.begin(); s < r.end(); ++s)
+        for (int d = 0; d < 3; ++d) pos[3 * s + d] = xyz[3 * std::size_t{order[s]} + d];
+    });
+    idx = std::move(order);
+    return true;
+  }
+
+  void cell_coords(std::uint64_t key, std::int64_t& cx, std::int64_t& cy, std::int64_t& cz) const {
+    const auto k = static_cast<std::int64_t>(key);
+    cx = k % nx;
+    cy = (k / nx) % ny;
+    cz = k / (nx * ny);
+  }
+
+  bool block_covers_all(std::int64_t cx, std::int64_t cy, std::int64_t cz, std::int64_t w) const {
+    return cx - w <= 0 && cx + w >= nx - 1 && cy - w <= 0 && cy + w >= ny - 1 && cz - w <= 0 &&
+           cz + w >= nz - 1;
+  }
+
+  /// Visits the slot ranges [b, e) of the block of cells within Chebyshev distance w of (cx,cy,cz)
+  /// along y and z and the x range [x0, x1]; each row of x cells is one contiguous slice.
+  template <class F>
+  void for_block(std::int64_t cx, std::int64_t cy, std::int64_t cz, std::int64_t wx, std::int64_t wy,
+                 std::int64_t wz, F&& f) const {
+    const std::int64_t x0 = std::max<std::int64_t>(0, cx - wx), x1 = std::min(nx - 1, cx + wx);
+    const std::int64_t y0 = std::max<std::int64_t>(0, cy - wy), y1 = std::min(ny - 1, cy + wy);
+    const std::int64_t z0 = std::max<std::int64_t>(0, cz - wz), z1 = std::min(nz - 1, cz + wz);
+    auto it = keys.begin();
+    for (std::int64_t z = z0; z <= z1; ++z)
+      for (std::int64_t y = y0; y <= y1; ++y) {
+        const auto k0 = static_cast<std::uint64_t>(x0 + nx * (y + ny * z));
+        const auto k1 = static_cast<std::uint64_t>(x1 + nx * (y + ny * z));
+        it = std::lower_bound(it, keys.end(), k0);
+        auto jt = it;
+        while (jt != keys.end() && *jt <= k1) ++jt;
+        const auto a = static_cast<std::size_t>(it - keys.begin()),
+                   b = static_cast<std::size_t>(jt - keys.begin());
+        if (b > a) f(start[a], start[b]);
+        it = jt;
+      }
+  }
+
+  std::size_t block_count(std::int64_t cx, std::int64_t cy, std::int64_t cz, std::int64_t w) const {
+    std::size_t m = 0;
+    for_block(cx, cy, cz, w, w, w, [&](std::uint32_t b, std::uint32_t e) { m += e - b; });
+    return m;
+  }
+
+  void gather(std::int64_t cx, std::int64_t cy, std::int64_t cz, std::int64_t w, Scratch& s) const {
+    s.x.clear(), s.y.clear(), s.z.clear(), s.id.clear();
+    for_block(cx, cy, cz, w, w, w, [&](std::uint32_t b, std::uint32_t e) {
+      for (std::uint32_t t = b; t < e; ++t) {
+        s.x.push_back(pos[3 * std::size_t{t}]);
+        s.y.push_back(pos[3 * std::size_t{t} + 1]);
+        s.z.push_back(pos[3 * std::size_t{t} + 2]);
+        s.id.push_back(idx[t]);
+      }
+    });
+  }
+
+  /// Distance from q to the nearest face of the block that has cells beyond it (kInf if none).
+  double inside_bound(double qx, double qy, double qz, std::int64_t cx, std::int64_t cy,
+                      std::int64_t cz, std::int64_t w) const {
+    double b = kInf;
+    auto axis = [&](double q, double o, std::int64_t c, std::int64_t count) {
+      if (c - w > 0) b = std::min(b, q - (o + static_cast<double>(c - w) * cell));
+      if (c + w < count - 1) b = std::min(b, o + static_cast<double>(c + w + 1) * cell - q);
+    };
+    axis(qx, ox, cx, nx);
+    axis(qy, oy, cy, ny);
+    axis(qz, oz, cz, nz);
+    return b;
+  }
+
+  void tree_knn(const double* q, std::size_t k, std::uint32_t exclude, std::vector<Neighbour>& out) const {
+    out.clear();
+    if (k == 0 || n == 0) return;
+    ExactKnnSet set(k, exclude, out);
+    get_tree().findNeighbors(set, q, nanoflann::SearchParams());
+  }
+
+  void tree_radius(const double* q, double r, std::uint32_t exclude, std::vector<Neighbour>& out) const {
+    out.clear();
+    if (!(r >= 0) || n == 0) return;
+    ExactRadiusSet set(r * r, exclude, out);
+    get_tree().findNeighbors(set, q, nanoflann::SearchParams());
+    std::sort(out.begin(), out.end(), nb_less);
+  }
+
+  /// Selects into s.buf[0, result) the min(k, found) nearest candidates of q with dist2 <= t2,
+  /// excluding `self`; returns the count.
+  std::size_t select(double qx, double qy, double qz, std::uint32_t self, std::size_t k, double t2,
+                     Scratch& s) const {
+    const std::size_t m = s.x.size();
+    if (s.buf.size() < m) s.buf.resize(m);
+    Neighbour* buf = s.buf.data();
+    std::size_t cnt = 0;
+    const double* x = s.x.data();
+    const double* y = s.y.data();
+    const double* z = s.z.data();
+    const std::uint32_t* id = s.id.data();
+    for (std::size_t j = 0; j < m; ++j) {
+      const double d2 = dist2(x[j], y[j], z[j], qx, qy, qz);
+      buf[cnt] = {id[j], d2};
+      cnt += (d2 <= t2) & (id[j] != self);
+    }
+    if (cnt > k) {
+      std::nth_element(buf, buf + k, buf + cnt, nb_less);
+      cnt = k;
+    }
+    std::sort(buf, buf + cnt, nb_less);
+    return cnt;
+  }
+
+  void batch_knn(std::size_t k, const Visitor& visit, Progress* progress) const {
+    if (n == 0) return;
+    k = std::min(k, n - 1);
+    const std::size_t max_candidates = 64 * (k + 1) + 4096;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, keys.size(), 16), [&](const auto& range) {
+      Scratch s;
+      for (std::size_t ci = range.begin(); ci < range.end(); ++ci) {
+        std::int64_t cx, cy, cz;
+        cell_coords(keys[ci], cx, cy, cz);
+        s.pending.clear();
+        for (std::uint32_t t = start[ci]; t < start[ci + 1]; ++t) s.pending.push_back(t);
+        std::int64_t w = 1;
+        while (w <= kMaxRing && !block_covers_all(cx, cy, cz, w) &&
+               block_count(cx, cy, cz, w) < 3 * (k + 1))
+          ++w;
+        while (!s.pending.empty()) {
+          bool use_tree = w > kMaxRing;
+          if (!use_tree) {
+            gather(cx, cy, cz, w, s);
+            use_tree = s.x.size() > max_candidates;
+          }
+          if (use_tree) {
+            for (std::uint32_t t : s.pending) {
+              const double q[3] = {pos[3 * std::size_t{t}], pos[3 * std::size_t{t} + 1],
+                                   pos[3 * std::size_t{t} + 2]};
+              tree_knn(q, k, idx[t], s.tree_out);
+              visit(idx[t], std::span<const Neighbour>(s.tree_out));
+            }
+            break;
+          }
+          s.failed.clear();
+          bool have_prev = false;
+          double px = 0, py = 0, pz = 0, prev_r = 0;
+          for (std::uint32_t t : s.pending) {
+            const double qx = pos[3 * std::size_t{t}], qy = pos[3 * std::size_t{t} + 1],
+                         qz = pos[3 * std::size_t{t} + 2];
+            // Triangle inequality: the previous accepted query's k neighbours and itself lie
+            // within prev_r + |q - prev| of q, so at least k other points pass this filter.
+            double t2 = kInf;
+            if (have_prev) {
+              const double r = prev_r + std::sqrt(dist2(qx, qy, qz, px, py, pz));
+              t2 = slack(r * r);
+            }
+            std::size_t got = select(qx, qy, qz, idx[t], k, t2, s);
+            if (got < k && t2 < kInf) got = select(qx, qy, qz, idx[t], k, kInf, s);
+            const double bound = inside_bound(qx, qy, qz, cx, cy, cz, w);
+            const bool ok = got == k && (bound == kInf || (k == 0 || std::sqrt(s.buf[k - 1].dist2) < bound - eps));
+            if (!ok) {
+              s.failed.push_back(t);
+              continue;
+            }
+            visit(idx[t], std::span<const Neighbour>(s.buf.data(), k));
+            if (k > 0) {
+              have_prev = true;
+              px = qx, py = qy, pz = qz;
+              prev_r = std::sqrt(s.buf[k - 1].dist2);
+            }
+          }
+          s.pending.swap(s.failed);
+          ++w;
+        }
+        if (progress) progress->add(start[ci + 1] - start[ci]);
+      }
+    });
+  }
+
+  void batch_radius(double r, const Visitor& visit, Progress* progress) const {
+    if (n == 0) return;
+    const double r2 = r >= 0 ? r * r : -1.0;
+    const double wf = r >= 0 ? std::ceil(r / cell) : 0.0;
+    const bool grid_ok = wf <= 15;
+    const auto w = static_cast<std::int64_t>(grid_ok ? wf : 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, keys.size(), 16), [&](const auto& range) {
+      Scratch s;
+      for (std::size_t ci = range.begin(); ci < range.end(); ++ci) {
+        bool use_tree = !grid_ok;
+        if (!use_tree) {
+          std::int64_t cx, cy, cz;
+          cell_coords(keys[ci], cx, cy, cz);
+          gather(cx, cy, cz, w, s);
+          use_tree = s.x.size() > 65536;
+        }
+        for (std::uint32_t t = start[ci]; t < start[ci + 1]; ++t) {
+          const double q[3] = {pos[3 * std::size_t{t}], pos[3 * std::size_t{t} + 1],
+                               pos[3 * std::size_t{t} + 2]};
+          if (use_tree) {
+            tree_radius(q, r, idx[t], s.tree_out);
+            visit(idx[t], std::span<const Neighbour>(s.tree_out));
+            continue;
+          }
+          const std::size_t got = select(q[0], q[1], q[2], idx[t], s.x.size(), r2, s);
+          visit(idx[t], std::span<const Neighbour>(s.buf.data(), got));
+        }
+        if (progress) progress->add(start[ci + 1] - start[ci]);
+      }
+    });
+  }
+};
+
+NeighbourIndex::NeighbourIndex(const PointCloud& cloud, const NeighbourIndexParams& params)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  const std::size_t n = cloud.size();
+  if (n >= kNoIndex)
+    fail("neighbour index: " + std::to_string(n) + " points is more than the 4294967294 supported");
+  if (!(params.cell_mm <= 0 || std::isfinite(params.cell_mm)))
+    fail("neighbour index: cell size must be finite");
+  m.n = n;
+  m.xyz.resize(3 * n);
+  double lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) {
+      const float v = cloud.positions[i][d];
+      if (!std::isfinite(v))
+        fail("neighbour index: point " + std::to_string(i) + " has a non-finite coordinate");
+      m.xyz[3 * i + d] = v;
+      lo[d] = std::min(lo[d], double{v});
+      hi[d] = std::max(hi[d], double{v});
+    }
+  if (n == 0) {
+    m.start.push_back(0);
+    return;
+  }
+  const double ext[3] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+  const double emax = std::max({ext[0], ext[1], ext[2]});
+  double c = params.cell_mm;
+  const bool automatic = !(c > 0);
+  if (automatic) {
+    if (emax <= 0) {
+      c = 1.0;
+    } else {
+      double vol = 1.0;
+      for (double e : ext) vol *= std::max(e, emax * 1e-3);
+      c = std::cbrt(vol / static_cast<double>(n) * kTargetPerCell);
+    }
+  }
+  auto build = [&](double cell) {
+    while (!m.build_grid(cell, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2])) cell *= 2;
+  };
+  build(c);
+  if (automatic && emax > 0) {
+    // Refine towards kTargetPerCell: assume a surface (count ~ c^2) first, then use the measured
+    // growth exponent.
+    double prev_c = m.cell, prev_m = static_cast<double>(n) / static_cast<double>(m.keys.size());
+    double dim = 2.0;
+    for (int iter = 0; iter < 2; ++iter) {
+      if (prev_m > kTargetPerCell / 1.6 && prev_m < kTargetPerCell * 1.6) break;
+      build(prev_c * std::pow(kTargetPerCell / prev_m, 1.0 / dim));
+      const double cur_m = static_cast<double>(n) / static_cast<double>(m.keys.size());
+      if (cur_m != prev_m && m.cell != prev_c) {
+        const double est = std::log(cur_m / prev_m) / std::log(m.cell / prev_c);
+        dim = std::clamp(est, 0.5, 3.0);
+      }
+      prev_c = m.cell, prev_m = cur_m;
+    }
+  }
+}
+
+NeighbourIndex::~NeighbourIndex() = default;
+NeighbourIndex::NeighbourIndex(NeighbourIndex&&) noexcept = default;
+NeighbourIndex& NeighbourIndex::operator=(NeighbourIndex&&) noexcept = default;
+
+std::size_t NeighbourIndex::size() const { return impl_->n; }
+double NeighbourIndex::cell_mm() const { return impl_->cell; }
+
+std::vector<Neighbour> NeighbourIndex::knn(const Eigen::Vector3d& q, std::size_t k) const {
+  std::vector<Neighbour> out;
+  impl_->tree_knn(q.data(), std::min(k, impl_->n), kNoIndex, out);
+  return out;
+}
+
+std::vector<Neighbour> NeighbourIndex::radius(const Eigen::Vector3d& q, double r) const {
+  std::vector<Neighbour> out;
+  impl_->tree_radius(q.data(), r, kNoIndex, out);
+  return out;
+}
+
+void NeighbourIndex::for_each_knn(std::size_t k, const Visitor& visit, Progress* progress) const {
+  impl_->batch_knn(k, visit, progress);
+}
+
+void NeighbourIndex::for_each_radius(double r, const Visitor& visit, Progress* progress) const {
+  impl_->batch_radius(r, visit, progress);
+}
+
+KnnTable NeighbourIndex::knn_all(std::size_t k, Progress* progress) const {
+  KnnTable t;
+  const std::size_t n = impl_->n;
+  t.k = n == 0 ? 0 : std::min(k, n - 1);
+  t.index.resize(n * t.k);
+  t.distance.resize(n * t.k);
+  impl_->batch_knn(t.k, [&t](std::size_t i, std::span<const Neighbour> nb) {
+    for (std::size_t j = 0; j < nb.size(); ++j) {
+      t.index[i * t.k + j] = nb[j].index;
+      t.distance[i * t.k + j] = static_cast<float>(std::sqrt(nb[j].dist2));
+    }
+  }, progress);
+  return t;
+}
+
+double median_nn_spacing(const PointCloud& cloud, std::size_t max_queries) {
+  const std::size_t n = cloud.size();
+  const std::size_t m = std::min(max_queries, n);
+  if (n < 2 || m == 0) return 0.0;
+  const NeighbourIndex index(cloud);
+  std::vector<double> d(m);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 1024), [&](const auto& r) {
+    for (std::size_t j = r.begin(); j < r.end(); ++j) {
+      const std::size_t i = j * n / m;  // evenly strided, deterministic
+      const auto nb = index.knn(cloud.positions[i].cast<double>(), 2);
+      // The nearest other point: skip the query itself (a duplicate at distance 0 counts).
+      d[j] = std::sqrt(nb[0].index == i ? nb[1].dist2 : nb[0].dist2);
+    }
+  });
+  const auto mid = d.begin() + static_cast<std::ptrdiff_t>(m / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  if (m % 2 == 1) return *mid;
+  const double upper = *mid;
+  const double lower = *std::max_element(d.begin(), mid);
+  return 0.5 * (lower + upper);
+}
+
+}  // namespace cleanpath

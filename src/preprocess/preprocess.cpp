@@ -1,0 +1,51 @@
+// Preprocessing (paper 2.1.2): voxel grid, then statistical outlier removal, timed per stage.
+#include "cleanpath/preprocess/preprocess.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "cleanpath/core/error.hpp"
+#include "cleanpath/core/log.hpp"
+
+namespace cleanpath {
+
+void validate(const PreprocessParams& p) {
+  for (int d = 0; d < 3; ++d)
+    if (!std::isfinite(p.voxel.leaf_mm[d]))
+      fail("preprocess: voxel leaf size must be finite (<= 0 switches the voxel grid off)");
+  if (p.sor.enabled) {
+    if (p.sor.k < 1) fail("preprocess: sor_k must be >= 1, got " + std::to_string(p.sor.k));
+    if (!std::isfinite(p.sor.std_mul) || p.sor.std_mul < 0)
+      fail("preprocess: sor_std must be a finite number >= 0, got " + std::to_string(p.sor.std_mul));
+  }
+}
+
+PreprocessResult preprocess(const PointCloud& cloud, const PreprocessParams& params) {
+  validate(params);
+  if (cloud.empty()) fail("preprocess: the cloud is empty");
+  using Clock = std::chrono::steady_clock;
+  PreprocessResult res;
+  const PointCloud* current = &cloud;
+  if (params.voxel.enabled()) {
+    const auto t0 = Clock::now();
+    res.cloud = voxel_grid(cloud, params.voxel);
+    res.stages.push_back({"voxel_grid", cloud.size(), res.cloud.size(),
+                          std::chrono::duration<double>(Clock::now() - t0).count()});
+    log::debug("voxel grid: {} -> {} points", cloud.size(), res.cloud.size());
+    current = &res.cloud;
+  }
+  if (params.sor.enabled) {
+    const auto t0 = Clock::now();
+    std::size_t removed = 0;
+    PointCloud kept = remove_statistical_outliers(*current, params.sor, &removed);
+    res.stages.push_back({"outlier_removal", current->size(), kept.size(),
+                          std::chrono::duration<double>(Clock::now() - t0).count()});
+    log::debug("outlier removal: {} removed", removed);
+    res.cloud = std::move(kept);
+    current = &res.cloud;
+  }
+  if (current == &cloud) res.cloud = cloud;
+  return res;
+}
+
+}  // namespace cleanpath

@@ -1,0 +1,65 @@
+#pragma once
+// Stable parallel LSD radix sort of (key, value) pairs, private to preprocess/. Deterministic for
+// any thread count: the input is cut into a fixed number of chunks (independent of the thread
+// count), per-chunk digit histograms are combined in (digit, chunk) order, and each chunk scatters
+// its elements in input order. Only the digits below the highest set bit of max_key are sorted.
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace cleanpath::detail {
+
+/// Sorts keys[] ascending (stable), permuting values[] alike. `max_key` bounds every key.
+template <typename Key, typename Value>
+void radix_sort_pairs(std::vector<Key>& keys, std::vector<Value>& values, Key max_key) {
+  const std::size_t n = keys.size();
+  if (n < 2) return;
+  const int bits = std::bit_width(static_cast<std::uint64_t>(max_key));
+  if (bits == 0) return;
+  constexpr int kDigitBits = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kDigitBits;
+  const int passes = (bits + kDigitBits - 1) / kDigitBits;
+  // Fixed chunking: about 64k elements per chunk, at most 64 chunks.
+  const std::size_t chunks = std::clamp<std::size_t>(n / 65536, 1, 64);
+  const std::size_t per = (n + chunks - 1) / chunks;
+
+  std::vector<Key> keys2(n);
+  std::vector<Value> values2(n);
+  std::vector<std::size_t> hist(chunks * kBuckets);
+  for (int pass = 0; pass < passes; ++pass) {
+    const int shift = pass * kDigitBits;
+    std::fill(hist.begin(), hist.end(), 0);
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      std::size_t* h = hist.data() + c * kBuckets;
+      const std::size_t b = c * per, e = std::min(n, b + per);
+      for (std::size_t i = b; i < e; ++i) ++h[(static_cast<std::uint64_t>(keys[i]) >> shift) & (kBuckets - 1)];
+    });
+    // Exclusive prefix in (digit, chunk) order: chunk c's elements of digit d follow chunk c-1's.
+    std::size_t sum = 0;
+    for (std::size_t d = 0; d < kBuckets; ++d)
+      for (std::size_t c = 0; c < chunks; ++c) {
+        std::size_t& h = hist[c * kBuckets + d];
+        const std::size_t t = h;
+        h = sum;
+        sum += t;
+      }
+    tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+      std::size_t* h = hist.data() + c * kBuckets;
+      const std::size_t b = c * per, e = std::min(n, b + per);
+      for (std::size_t i = b; i < e; ++i) {
+        const std::size_t pos = h[(static_cast<std::uint64_t>(keys[i]) >> shift) & (kBuckets - 1)]++;
+        keys2[pos] = keys[i];
+        values2[pos] = values[i];
+      }
+    });
+    keys.swap(keys2);
+    values.swap(values2);
+  }
+}
+
+}  // namespace cleanpath::detail
