@@ -325,7 +325,7 @@ struct Reader {
     const std::int64_t n = load_integer(bytes.data() + pos, p.count_type, swap);
     if (n < 0) fail_at_byte(pos, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name));
     if (static_cast<std::uint64_t>(n) > (remaining(pos) - head) / ply::scalar_size(p.type))
-      fail_at_byte(pos, fmt::format("list count {} in {} {} (property {}) overruns the file ({} bytes left)", n,
+      fail_at_byte(pos, fmt::format("truncated or corrupt: list count {} in {} {} (property {}) overruns the file ({} bytes left)", n,
                                     e.name, r, p.name, remaining(pos) - head));
     return n;
   }
@@ -461,6 +461,7 @@ struct Reader {
 
   /// The next whitespace-separated token, or empty at end of file.
   std::string_view token() {
+    const std::uint64_t before = line;
     while (cur < end && (*cur == ' ' || *cur == '\t' || *cur == '\r' || *cur == '\n' || *cur == '\v' || *cur == '\f')) {
       if (*cur == '\n') ++line;
       ++cur;
@@ -468,6 +469,7 @@ struct Reader {
     const char* b = cur;
     while (cur < end && !(*cur == ' ' || *cur == '\t' || *cur == '\r' || *cur == '\n' || *cur == '\v' || *cur == '\f'))
       ++cur;
+    if (cur == b) line = before;  // at end of file: report the last line with data
     return {b, static_cast<std::size_t>(cur - b)};
   }
 
@@ -522,7 +524,7 @@ struct Reader {
     if (n < 0) fail(file, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name),
                     Location::line(line));
     if (static_cast<std::uint64_t>(n) > static_cast<std::uint64_t>(end - cur) / 2 + 1)
-      fail(file, fmt::format("list count {} in {} {} (property {}) overruns the file ({} bytes left)", n, e.name, r,
+      fail(file, fmt::format("truncated or corrupt: list count {} in {} {} (property {}) overruns the file ({} bytes left)", n, e.name, r,
                              p.name, end - cur),
            Location::line(line));
     return n;
