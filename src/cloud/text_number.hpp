@@ -33,7 +33,11 @@ inline bool parse_float(std::string_view tok, float& out) {
   if (n >= sizeof buf) return false;
   std::memcpy(buf, first, n);
   buf[n] = '\0';
-  out = static_cast<float>(std::strtod(buf, nullptr));
+  const double d = std::strtod(buf, nullptr);
+  constexpr double kMax = std::numeric_limits<float>::max();
+  out = d > kMax ? std::numeric_limits<float>::infinity()
+        : d < -kMax ? -std::numeric_limits<float>::infinity()
+                    : static_cast<float>(d);
   return true;
 }
 
