@@ -18,6 +18,7 @@
 // ASCII floats are printed in the shortest form that reads back bit-exact (std::to_chars). Binary
 // bodies are built in parallel in fixed chunks and written in order through AtomicFile.
 
+#include <sys/mman.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -25,9 +26,11 @@
 #include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -116,6 +119,26 @@ std::int64_t load_integer(const char* p, Scalar t, bool swap) {
   }
 }
 
+/// Calls f.template operator()<T, Swap>() with T the C++ type of `t` and Swap = `swap`, so loops
+/// over many values decode with the type and byte order fixed at compile time.
+template <class F>
+void with_type(Scalar t, bool swap, F&& f) {
+  const auto go = [&]<class T>() {
+    if (swap) f.template operator()<T, true>();
+    else f.template operator()<T, false>();
+  };
+  switch (t) {
+    case Scalar::i8: go.template operator()<std::int8_t>(); break;
+    case Scalar::u8: go.template operator()<std::uint8_t>(); break;
+    case Scalar::i16: go.template operator()<std::int16_t>(); break;
+    case Scalar::u16: go.template operator()<std::uint16_t>(); break;
+    case Scalar::i32: go.template operator()<std::int32_t>(); break;
+    case Scalar::u32: go.template operator()<std::uint32_t>(); break;
+    case Scalar::f32: go.template operator()<float>(); break;
+    case Scalar::f64: go.template operator()<double>(); break;
+  }
+}
+
 bool finite_bits(const Eigen::Vector3f& v) {
   // Exponent all ones = NaN or Inf. Bit test (not std::isfinite) so it vectorises.
   const auto e = [](float f) { return (std::bit_cast<std::uint32_t>(f) & 0x7f800000u) != 0x7f800000u; };
@@ -181,23 +204,55 @@ VertexLayout vertex_layout(const fs::path& file, const ply::Element& e) {
   return L;
 }
 
+/// A colour component of C++ type T: uchar as is, ushort / 257, float and double taken as 0..1
+/// (clamped) and scaled to 0..255, other integers clamped to 0..255.
+template <class T>
+std::uint8_t to_color_of(T v) {
+  if constexpr (std::is_same_v<T, std::uint8_t>) {
+    return v;
+  } else if constexpr (std::is_same_v<T, std::uint16_t>) {
+    return static_cast<std::uint8_t>((static_cast<unsigned>(v) + 128u) / 257u);
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (!(v > T(0))) return 0;
+    return static_cast<std::uint8_t>(std::lround(std::min(static_cast<double>(v), 1.0) * 255.0));
+  } else {
+    return static_cast<std::uint8_t>(std::clamp<std::int64_t>(v, 0, 255));
+  }
+}
+
+/// A colour component read from text (any value, clamped into the type's range first).
 std::uint8_t to_color(double v, Scalar t) {
   if (!(v > 0.0)) return 0;  // also NaN
   switch (t) {
-    case Scalar::u8: return static_cast<std::uint8_t>(v);
-    case Scalar::u16: return static_cast<std::uint8_t>(std::lround(v / 257.0));
+    case Scalar::u16: return to_color_of(static_cast<std::uint16_t>(std::min(std::round(v), 65535.0)));
     case Scalar::f32:
-    case Scalar::f64: return static_cast<std::uint8_t>(std::lround(std::min(v, 1.0) * 255.0));
-    default: return static_cast<std::uint8_t>(std::min(v, 255.0));
+    case Scalar::f64: return to_color_of(v);
+    default: return static_cast<std::uint8_t>(std::min(std::round(v), 255.0));
   }
+}
+
+/// Sizes `v` to `n` elements. Large arrays are first advised to use transparent huge pages: filling
+/// fresh memory is dominated by page faults, and 2 MB pages cut them 512-fold (a hint only; the
+/// kernel may ignore it). The advice is given before resize() first touches the pages.
+template <class T>
+void resize_fresh(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  const std::size_t bytes = n * sizeof(T);
+  if (bytes >= (std::size_t{8} << 20)) {
+    const auto page = std::uintptr_t{4096};
+    const auto b = (reinterpret_cast<std::uintptr_t>(v.data()) + page - 1) & ~(page - 1);
+    const auto e = (reinterpret_cast<std::uintptr_t>(v.data()) + bytes) & ~(page - 1);
+    if (e > b) ::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+  }
+  v.resize(n);
 }
 
 /// Allocates the attributes the layout provides for `n` points (n checked against the file size).
 void allocate(PointCloud& c, const VertexLayout& L, std::size_t n) {
-  c.positions.resize(n);
-  if (L.normals()) c.normals.resize(n);
-  if (L.colors()) c.colors.resize(n);
-  if (L.intensity >= 0) c.intensity.resize(n);
+  resize_fresh(c.positions, n);
+  if (L.normals()) resize_fresh(c.normals, n);
+  if (L.colors()) resize_fresh(c.colors, n);
+  if (L.intensity >= 0) resize_fresh(c.intensity, n);
 }
 
 // ---- the reader ------------------------------------------------------------------------------
@@ -368,6 +423,34 @@ struct Reader {
     if (layout.intensity >= 0) cloud.intensity[i] = static_cast<float>(val(layout.intensity));
   }
 
+  /// Decodes records [b, e) of fixed size `rec` one used property at a time (a tight loop per
+  /// column with its type and byte order fixed at compile time; a chunk stays in cache).
+  void decode_columns(const char* base, std::size_t rec, const std::vector<std::size_t>& off, std::size_t b,
+                      std::size_t e) {
+    const auto& P = vertex->properties;
+    const auto column = [&](int prop, auto&& put) {
+      const auto k = static_cast<std::size_t>(prop);
+      const char* at = base + off[k];
+      with_type(P[k].type, swap, [&]<class T, bool Swap>() {
+        for (std::size_t i = b; i < e; ++i) put(i, load<T>(at + i * rec, Swap));
+      });
+    };
+    for (int k = 0; k < 3; ++k)
+      column(layout.xyz[k], [&](std::size_t i, auto v) { cloud.positions[i][k] = static_cast<float>(v); });
+    if (layout.normals())
+      for (int k = 0; k < 3; ++k)
+        column(layout.normal[k], [&](std::size_t i, auto v) { cloud.normals[i][k] = static_cast<float>(v); });
+    if (layout.colors()) {
+      std::uint8_t Rgb::*const member[3] = {&Rgb::r, &Rgb::g, &Rgb::b};
+      for (int k = 0; k < 3; ++k) {
+        const auto m = member[k];
+        column(layout.color[k], [&](std::size_t i, auto v) { cloud.colors[i].*m = to_color_of(v); });
+      }
+    }
+    if (layout.intensity >= 0)
+      column(layout.intensity, [&](std::size_t i, auto v) { cloud.intensity[i] = static_cast<float>(v); });
+  }
+
   std::size_t binary_vertices(const ply::Element& e, std::size_t pos) {
     const std::size_t n = e.count;
     allocate(cloud, layout, n);
@@ -409,7 +492,7 @@ struct Reader {
             std::memcpy(&v[2], p + off[xi(2)], 4);
           }
         } else {
-          for (std::size_t i = b; i < end; ++i) decode_vertex(base + i * rec, off.data(), i);
+          decode_columns(base, rec, off, b, end);
         }
         std::size_t k = 0;
         for (std::size_t i = b; i < end; ++i) k += !finite_bits(cloud.positions[i]);
@@ -603,60 +686,76 @@ std::string header_text(const PointCloud& c, const char* format, const char* ind
   return s;
 }
 
-/// Writes `n` items in groups of chunks: fill(c, b, e, out) renders items [b, e) of chunk c into
-/// `out` (a string per chunk); chunks of a group are rendered in parallel and written in order.
+/// Writes `n` items in groups of fixed chunks: fill(b, e, out) renders items [b, e) into `out`
+/// (room for max_item bytes each) and returns the bytes used. The chunks of a group are rendered
+/// in parallel into buffers reused from group to group, then written in order.
 template <class Fill>
-void write_chunked(AtomicFile& f, std::size_t n, std::size_t chunk, Fill fill) {
+void write_chunked(AtomicFile& f, std::size_t n, std::size_t chunk, std::size_t max_item, Fill fill) {
   const std::size_t chunks = chunk_count(n, chunk);
-  const std::size_t group = 64;
-  std::vector<std::string> out(std::min(group, chunks));
+  const std::size_t group = std::min<std::size_t>(16, chunks);
+  std::vector<std::unique_ptr<char[]>> buf(group);
+  std::vector<std::size_t> used(group);
+  for (auto& b : buf) b = std::make_unique_for_overwrite<char[]>(chunk * max_item);
   for (std::size_t g = 0; g < chunks; g += group) {
     const std::size_t ge = std::min(chunks, g + group);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(g, ge, 1), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t c = r.begin(); c < r.end(); ++c)
-        fill(c * chunk, std::min(n, (c + 1) * chunk), out[c - g]);
+        used[c - g] = fill(c * chunk, std::min(n, (c + 1) * chunk), buf[c - g].get());
     });
-    for (std::size_t c = g; c < ge; ++c) f.write(out[c - g]);
+    for (std::size_t c = g; c < ge; ++c) f.write(buf[c - g].get(), used[c - g]);
   }
+}
+
+template <bool Swap>
+std::size_t encode_vertices(const PointCloud& c, std::size_t rec, std::size_t b, std::size_t e, char* out) {
+  std::size_t o = 0;
+  for (std::size_t i = b; i < e; ++i)
+    for (int k = 0; k < 3; ++k) store<float>(out + (i - b) * rec + 4 * static_cast<std::size_t>(k), c.positions[i][k], Swap);
+  o += 12;
+  if (c.has_normals()) {
+    for (std::size_t i = b; i < e; ++i)
+      for (int k = 0; k < 3; ++k)
+        store<float>(out + (i - b) * rec + o + 4 * static_cast<std::size_t>(k), c.normals[i][k], Swap);
+    o += 12;
+  }
+  if (c.has_colors()) {
+    for (std::size_t i = b; i < e; ++i) {
+      char* p = out + (i - b) * rec + o;
+      p[0] = static_cast<char>(c.colors[i].r);
+      p[1] = static_cast<char>(c.colors[i].g);
+      p[2] = static_cast<char>(c.colors[i].b);
+    }
+    o += 3;
+  }
+  if (c.has_intensity())
+    for (std::size_t i = b; i < e; ++i) store<float>(out + (i - b) * rec + o, c.intensity[i], Swap);
+  return (e - b) * rec;
+}
+
+template <bool Swap, class Index>
+std::size_t encode_faces(const PointCloud& c, std::size_t b, std::size_t e, char* out) {
+  for (std::size_t i = b; i < e; ++i) {
+    char* p = out + (i - b) * 13;
+    p[0] = 3;
+    for (std::size_t k = 0; k < 3; ++k) store<Index>(p + 1 + 4 * k, static_cast<Index>(c.faces[i][k]), Swap);
+  }
+  return (e - b) * 13;
 }
 
 void write_binary(AtomicFile& f, const PointCloud& c, bool big, bool uint_index) {
   const bool swap = big == kNativeLittle;
   const std::size_t rec = 12 + (c.has_normals() ? 12 : 0) + (c.has_colors() ? 3 : 0) + (c.has_intensity() ? 4 : 0);
   if (rec == 12 && !swap) {
-    f.write(c.positions.data(), c.size() * 12);
+    f.write(c.positions.data(), c.size() * 12);  // the file layout is the memory layout
   } else {
-    write_chunked(f, c.size(), kChunk, [&](std::size_t b, std::size_t e, std::string& s) {
-      s.resize((e - b) * rec);
-      char* p = s.data();
-      for (std::size_t i = b; i < e; ++i) {
-        for (int k = 0; k < 3; ++k, p += 4) store<float>(p, c.positions[i][k], swap);
-        if (c.has_normals())
-          for (int k = 0; k < 3; ++k, p += 4) store<float>(p, c.normals[i][k], swap);
-        if (c.has_colors()) {
-          *p++ = static_cast<char>(c.colors[i].r);
-          *p++ = static_cast<char>(c.colors[i].g);
-          *p++ = static_cast<char>(c.colors[i].b);
-        }
-        if (c.has_intensity()) {
-          store<float>(p, c.intensity[i], swap);
-          p += 4;
-        }
-      }
+    write_chunked(f, c.size(), kChunk, rec, [&](std::size_t b, std::size_t e, char* out) {
+      return swap ? encode_vertices<true>(c, rec, b, e, out) : encode_vertices<false>(c, rec, b, e, out);
     });
   }
   if (!c.is_mesh()) return;
-  write_chunked(f, c.faces.size(), kChunk, [&](std::size_t b, std::size_t e, std::string& s) {
-    s.resize((e - b) * 13);
-    char* p = s.data();
-    for (std::size_t i = b; i < e; ++i) {
-      *p++ = 3;
-      for (int k = 0; k < 3; ++k, p += 4) {
-        const std::uint32_t v = c.faces[i][static_cast<std::size_t>(k)];
-        if (uint_index) store<std::uint32_t>(p, v, swap);
-        else store<std::int32_t>(p, static_cast<std::int32_t>(v), swap);
-      }
-    }
+  write_chunked(f, c.faces.size(), kChunk, 13, [&](std::size_t b, std::size_t e, char* out) {
+    if (uint_index) return swap ? encode_faces<true, std::uint32_t>(c, b, e, out) : encode_faces<false, std::uint32_t>(c, b, e, out);
+    return swap ? encode_faces<true, std::int32_t>(c, b, e, out) : encode_faces<false, std::int32_t>(c, b, e, out);
   });
 }
 
@@ -664,9 +763,8 @@ char* put(char* p, float v) { return std::to_chars(p, p + 32, v).ptr; }
 char* put(char* p, unsigned v) { return std::to_chars(p, p + 16, v).ptr; }
 
 void write_ascii(AtomicFile& f, const PointCloud& c) {
-  write_chunked(f, c.size(), kChunk / 4, [&](std::size_t b, std::size_t e, std::string& s) {
-    s.resize((e - b) * (10 * 32 + 3 * 4 + 1));
-    char* p = s.data();
+  write_chunked(f, c.size(), kChunk / 4, 10 * 32 + 3 * 4 + 1, [&](std::size_t b, std::size_t e, char* out) {
+    char* p = out;
     for (std::size_t i = b; i < e; ++i) {
       p = put(p, c.positions[i].x());
       *p++ = ' ';
@@ -689,11 +787,10 @@ void write_ascii(AtomicFile& f, const PointCloud& c) {
       }
       *p++ = '\n';
     }
-    s.resize(static_cast<std::size_t>(p - s.data()));
+    return static_cast<std::size_t>(p - out);
   });
-  write_chunked(f, c.faces.size(), kChunk / 4, [&](std::size_t b, std::size_t e, std::string& s) {
-    s.resize((e - b) * (2 + 3 * 11 + 1));
-    char* p = s.data();
+  write_chunked(f, c.faces.size(), kChunk / 4, 2 + 3 * 11 + 1, [&](std::size_t b, std::size_t e, char* out) {
+    char* p = out;
     for (std::size_t i = b; i < e; ++i) {
       *p++ = '3';
       for (auto v : c.faces[i]) {
@@ -702,7 +799,7 @@ void write_ascii(AtomicFile& f, const PointCloud& c) {
       }
       *p++ = '\n';
     }
-    s.resize(static_cast<std::size_t>(p - s.data()));
+    return static_cast<std::size_t>(p - out);
   });
 }
 

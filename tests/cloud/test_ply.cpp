@@ -12,6 +12,7 @@
 
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/parallel.hpp"
 #include "support/test_support.hpp"
 
 using namespace cleanpath;
@@ -138,6 +139,27 @@ TEST(Ply, RoundTripPlainCloudAndBinaryLayoutIsExact) {
   EXPECT_EQ(s.substr(body + 36, 12), b.s);
 }
 
+TEST(Ply, OutputIsTheSameBytesForAnyThreadCount) {
+  test::TempDir dir;
+  PointCloud c;
+  for (int i = 0; i < 150000; ++i) {  // several chunks in every encoding
+    const float t = static_cast<float>(i);
+    c.positions.emplace_back(t * 0.1f, std::sin(t), 1.0f / (t + 1.0f));
+    c.colors.push_back({static_cast<std::uint8_t>(i), 2, 3});
+  }
+  for (std::uint32_t i = 0; i + 2 < 150000; i += 3) c.faces.push_back({i, i + 1, i + 2});
+  for (auto enc : {Encoding::ascii, Encoding::binary, Encoding::binary_big_endian}) {
+    set_thread_count(1);
+    write_ply(dir / "one.ply", c, enc);
+    const PointCloud one = read_ply(dir / "one.ply");
+    set_thread_count(0);
+    write_ply(dir / "all.ply", c, enc);
+    EXPECT_EQ(test::read_bytes(dir / "one.ply"), test::read_bytes(dir / "all.ply"));
+    expect_same_cloud(one, read_ply(dir / "all.ply"));
+    expect_same_cloud(c, one);
+  }
+}
+
 TEST(Ply, CompressedEncodingIsAnErrorAndWritesNothing) {
   test::TempDir dir;
   const std::string msg = [&] {
@@ -204,15 +226,15 @@ TEST(Ply, ColoursOfEveryTypeAreScaledTo8Bits) {
           " 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
           "property uchar red\nproperty ushort green\nproperty float blue\nend_header\n";
     const std::uint8_t r[] = {0, 128, 255};
-    const std::uint16_t g[] = {65535, 257 * 10, 0};
+    const std::uint16_t g[] = {65535, 1000, 32768};  // / 257, rounded: 255, 4, 128
     const float bl[] = {0.5f, 1.5f, -0.2f};
     for (int i = 0; i < 3; ++i) b.put(1.0f).put(2.0f).put(3.0f).put(r[i]).put(g[i]).put(bl[i]);
     test::write_bytes(dir / "c.ply", b.s);
     const PointCloud c = read_ply(dir / "c.ply");
     ASSERT_EQ(c.colors.size(), 3u);
     EXPECT_EQ(c.colors[0], (Rgb{0, 255, 128}));
-    EXPECT_EQ(c.colors[1], (Rgb{128, 10, 255}));
-    EXPECT_EQ(c.colors[2], (Rgb{255, 0, 0}));
+    EXPECT_EQ(c.colors[1], (Rgb{128, 4, 255}));
+    EXPECT_EQ(c.colors[2], (Rgb{255, 128, 0}));
   }
   // double colours named diffuse_*, in ascii.
   test::write_bytes(dir / "d.ply",
