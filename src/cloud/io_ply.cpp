@@ -18,6 +18,7 @@
 // ASCII floats are printed in the shortest form that reads back bit-exact (std::to_chars). Binary
 // bodies are built in parallel in fixed chunks and written in order through AtomicFile.
 
+#include <fmt/format.h>
 #include <sys/mman.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -34,8 +35,6 @@
 #include <string>
 #include <type_traits>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/core/error.hpp"
@@ -67,9 +66,12 @@ T load(const char* p, bool swap) {
     U u;
     std::memcpy(&u, p, sizeof u);
     if (swap) {
-      if constexpr (sizeof(T) == 2) u = __builtin_bswap16(u);
-      else if constexpr (sizeof(T) == 4) u = __builtin_bswap32(u);
-      else u = __builtin_bswap64(u);
+      if constexpr (sizeof(T) == 2)
+        u = __builtin_bswap16(u);
+      else if constexpr (sizeof(T) == 4)
+        u = __builtin_bswap32(u);
+      else
+        u = __builtin_bswap64(u);
     }
     return std::bit_cast<T>(u);
   }
@@ -84,9 +86,12 @@ void store(char* p, T v, bool swap) {
                                  std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>;
     U u = std::bit_cast<U>(v);
     if (swap) {
-      if constexpr (sizeof(T) == 2) u = __builtin_bswap16(u);
-      else if constexpr (sizeof(T) == 4) u = __builtin_bswap32(u);
-      else u = __builtin_bswap64(u);
+      if constexpr (sizeof(T) == 2)
+        u = __builtin_bswap16(u);
+      else if constexpr (sizeof(T) == 4)
+        u = __builtin_bswap32(u);
+      else
+        u = __builtin_bswap64(u);
     }
     std::memcpy(p, &u, sizeof u);
   }
@@ -94,14 +99,22 @@ void store(char* p, T v, bool swap) {
 
 double load_value(const char* p, Scalar t, bool swap) {
   switch (t) {
-    case Scalar::i8: return load<std::int8_t>(p, swap);
-    case Scalar::u8: return load<std::uint8_t>(p, swap);
-    case Scalar::i16: return load<std::int16_t>(p, swap);
-    case Scalar::u16: return load<std::uint16_t>(p, swap);
-    case Scalar::i32: return load<std::int32_t>(p, swap);
-    case Scalar::u32: return load<std::uint32_t>(p, swap);
-    case Scalar::f32: return load<float>(p, swap);
-    case Scalar::f64: return load<double>(p, swap);
+    case Scalar::i8:
+      return load<std::int8_t>(p, swap);
+    case Scalar::u8:
+      return load<std::uint8_t>(p, swap);
+    case Scalar::i16:
+      return load<std::int16_t>(p, swap);
+    case Scalar::u16:
+      return load<std::uint16_t>(p, swap);
+    case Scalar::i32:
+      return load<std::int32_t>(p, swap);
+    case Scalar::u32:
+      return load<std::uint32_t>(p, swap);
+    case Scalar::f32:
+      return load<float>(p, swap);
+    case Scalar::f64:
+      return load<double>(p, swap);
   }
   return 0.0;
 }
@@ -109,13 +122,20 @@ double load_value(const char* p, Scalar t, bool swap) {
 /// An integer-typed value (list counts, indices); t must be an integer type.
 std::int64_t load_integer(const char* p, Scalar t, bool swap) {
   switch (t) {
-    case Scalar::i8: return load<std::int8_t>(p, swap);
-    case Scalar::u8: return load<std::uint8_t>(p, swap);
-    case Scalar::i16: return load<std::int16_t>(p, swap);
-    case Scalar::u16: return load<std::uint16_t>(p, swap);
-    case Scalar::i32: return load<std::int32_t>(p, swap);
-    case Scalar::u32: return load<std::uint32_t>(p, swap);
-    default: return 0;
+    case Scalar::i8:
+      return load<std::int8_t>(p, swap);
+    case Scalar::u8:
+      return load<std::uint8_t>(p, swap);
+    case Scalar::i16:
+      return load<std::int16_t>(p, swap);
+    case Scalar::u16:
+      return load<std::uint16_t>(p, swap);
+    case Scalar::i32:
+      return load<std::int32_t>(p, swap);
+    case Scalar::u32:
+      return load<std::uint32_t>(p, swap);
+    default:
+      return 0;
   }
 }
 
@@ -124,18 +144,36 @@ std::int64_t load_integer(const char* p, Scalar t, bool swap) {
 template <class F>
 void with_type(Scalar t, bool swap, F&& f) {
   const auto go = [&]<class T>() {
-    if (swap) f.template operator()<T, true>();
-    else f.template operator()<T, false>();
+    if (swap)
+      f.template operator()<T, true>();
+    else
+      f.template operator()<T, false>();
   };
   switch (t) {
-    case Scalar::i8: go.template operator()<std::int8_t>(); break;
-    case Scalar::u8: go.template operator()<std::uint8_t>(); break;
-    case Scalar::i16: go.template operator()<std::int16_t>(); break;
-    case Scalar::u16: go.template operator()<std::uint16_t>(); break;
-    case Scalar::i32: go.template operator()<std::int32_t>(); break;
-    case Scalar::u32: go.template operator()<std::uint32_t>(); break;
-    case Scalar::f32: go.template operator()<float>(); break;
-    case Scalar::f64: go.template operator()<double>(); break;
+    case Scalar::i8:
+      go.template operator()<std::int8_t>();
+      break;
+    case Scalar::u8:
+      go.template operator()<std::uint8_t>();
+      break;
+    case Scalar::i16:
+      go.template operator()<std::int16_t>();
+      break;
+    case Scalar::u16:
+      go.template operator()<std::uint16_t>();
+      break;
+    case Scalar::i32:
+      go.template operator()<std::int32_t>();
+      break;
+    case Scalar::u32:
+      go.template operator()<std::uint32_t>();
+      break;
+    case Scalar::f32:
+      go.template operator()<float>();
+      break;
+    case Scalar::f64:
+      go.template operator()<double>();
+      break;
   }
 }
 
@@ -144,6 +182,8 @@ bool finite_bits(const Eigen::Vector3f& v) {
   const auto e = [](float f) { return (std::bit_cast<std::uint32_t>(f) & 0x7f800000u) != 0x7f800000u; };
   return e(v.x()) & e(v.y()) & e(v.z());
 }
+
+bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
 
 // ---- vertex layout ---------------------------------------------------------------------------
 
@@ -188,11 +228,13 @@ VertexLayout vertex_layout(const fs::path& file, const ply::Element& e) {
       fail(file, fmt::format("the vertex element has no {} property (x, y and z are required)", names[k]),
            Location::line(e.line));
     if (e.properties[static_cast<std::size_t>(i)].is_list)
-      fail(file, fmt::format("vertex property {} is a list, expected a scalar", names[k]), Location::line(e.line));
+      fail(file, fmt::format("vertex property {} is a list, expected a scalar", names[k]),
+           Location::line(e.line));
     L.xyz[k] = i;
   }
   find_triple(e, {{"nx", "ny", "nz"}, {"normal_x", "normal_y", "normal_z"}}, L.normal);
-  find_triple(e, {{"red", "green", "blue"}, {"r", "g", "b"}, {"diffuse_red", "diffuse_green", "diffuse_blue"}},
+  find_triple(e,
+              {{"red", "green", "blue"}, {"r", "g", "b"}, {"diffuse_red", "diffuse_green", "diffuse_blue"}},
               L.color);
   for (std::size_t i = 0; i < e.properties.size(); ++i) {
     const std::string n = lower(e.properties[i].name);
@@ -224,10 +266,13 @@ std::uint8_t to_color_of(T v) {
 std::uint8_t to_color(double v, Scalar t) {
   if (!(v > 0.0)) return 0;  // also NaN
   switch (t) {
-    case Scalar::u16: return to_color_of(static_cast<std::uint16_t>(std::min(std::round(v), 65535.0)));
+    case Scalar::u16:
+      return to_color_of(static_cast<std::uint16_t>(std::min(std::round(v), 65535.0)));
     case Scalar::f32:
-    case Scalar::f64: return to_color_of(v);
-    default: return static_cast<std::uint8_t>(std::min(std::round(v), 255.0));
+    case Scalar::f64:
+      return to_color_of(v);
+    default:
+      return static_cast<std::uint8_t>(std::min(std::round(v), 255.0));
   }
 }
 
@@ -286,7 +331,8 @@ struct Reader {
       if (rec == 0 || e.count == 0) continue;
       if (e.count > (avail - need) / rec) {
         const std::string what = fmt::format(
-            "truncated or corrupt: the header declares {} {} records of at least {} bytes{}, but only {} bytes "
+            "truncated or corrupt: the header declares {} {} records of at least {} bytes{}, but only {} "
+            "bytes "
             "follow the header{}",
             e.count, e.name, rec, ascii ? " of text" : "", bytes.size() - h.data_offset,
             need ? fmt::format(" (at least {} of them taken by earlier elements)", need) : "");
@@ -302,8 +348,8 @@ struct Reader {
   void check_fits(const ply::Element& e, std::size_t pos) const {
     const std::size_t rec = e.min_binary_size();
     if (rec && e.count > remaining(pos) / rec)
-      fail_at_byte(pos, fmt::format("truncated: {} {} records of {} bytes need {} bytes, only {} are left", e.count,
-                                    e.name, rec, e.count * rec, remaining(pos)));
+      fail_at_byte(pos, fmt::format("truncated: {} {} records of {} bytes need {} bytes, only {} are left",
+                                    e.count, e.name, rec, e.count * rec, remaining(pos)));
   }
 
   void read_header() {
@@ -319,8 +365,9 @@ struct Reader {
       if (fi < 0) continue;
       const auto& p = e.properties[static_cast<std::size_t>(fi)];
       if (!ply::is_integer(p.type))
-        fail(file, fmt::format("face property {} must have an integer item type, not {}", p.name,
-                               ply::scalar_name(p.type)),
+        fail(file,
+             fmt::format("face property {} must have an integer item type, not {}", p.name,
+                         ply::scalar_name(p.type)),
              Location::line(e.line));
       if (vertex->count > std::numeric_limits<std::uint32_t>::max())
         fail(file, fmt::format("{} vertices: too many for a mesh (at most 2^32-1)", vertex->count),
@@ -344,8 +391,9 @@ struct Reader {
   }
 
   [[noreturn]] void bad_index(std::uint64_t face, std::int64_t v, Location where) const {
-    fail(file, fmt::format("face {} has vertex index {} out of range (the file has {} vertices)", face, v,
-                           vertex->count),
+    fail(file,
+         fmt::format("face {} has vertex index {} out of range (the file has {} vertices)", face, v,
+                     vertex->count),
          std::move(where));
   }
 
@@ -354,9 +402,12 @@ struct Reader {
   void read_binary() {
     std::size_t pos = h.data_offset;
     for (const auto& e : h.elements) {
-      if (&e == vertex) pos = binary_vertices(e, pos);
-      else if (e.name == "face" && face_list(e) >= 0) pos = binary_faces(e, pos);
-      else pos = binary_skip(e, pos);
+      if (&e == vertex)
+        pos = binary_vertices(e, pos);
+      else if (e.name == "face" && face_list(e) >= 0)
+        pos = binary_faces(e, pos);
+      else
+        pos = binary_skip(e, pos);
     }
   }
 
@@ -364,10 +415,12 @@ struct Reader {
 
   /// Steps over property `p` of record `r` of `e` at `pos` (a list: its count and items), with
   /// bounds checks; returns the position after it.
-  std::size_t skip_property(const ply::Element& e, std::uint64_t r, const ply::Property& p, std::size_t pos) const {
+  std::size_t skip_property(const ply::Element& e, std::uint64_t r, const ply::Property& p,
+                            std::size_t pos) const {
     const std::size_t head = ply::scalar_size(p.is_list ? p.count_type : p.type);
     if (remaining(pos) < head)
-      fail_at_byte(pos, fmt::format("truncated: the file ends inside {} {} (property {})", e.name, r, p.name));
+      fail_at_byte(pos,
+                   fmt::format("truncated: the file ends inside {} {} (property {})", e.name, r, p.name));
     if (!p.is_list) return pos + head;
     const std::int64_t n = list_length(e, r, p, pos);
     return pos + head + static_cast<std::size_t>(n) * ply::scalar_size(p.type);
@@ -375,19 +428,25 @@ struct Reader {
 
   /// The count of list `p` at `pos` (its count bytes are in the file), checked: not negative and
   /// its items fit in the file.
-  std::int64_t list_length(const ply::Element& e, std::uint64_t r, const ply::Property& p, std::size_t pos) const {
+  std::int64_t list_length(const ply::Element& e, std::uint64_t r, const ply::Property& p,
+                           std::size_t pos) const {
     const std::size_t head = ply::scalar_size(p.count_type);
     const std::int64_t n = load_integer(bytes.data() + pos, p.count_type, swap);
-    if (n < 0) fail_at_byte(pos, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name));
+    if (n < 0)
+      fail_at_byte(pos, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name));
     if (static_cast<std::uint64_t>(n) > (remaining(pos) - head) / ply::scalar_size(p.type))
-      fail_at_byte(pos, fmt::format("truncated or corrupt: list count {} in {} {} (property {}) overruns the file ({} bytes left)", n,
-                                    e.name, r, p.name, remaining(pos) - head));
+      fail_at_byte(
+          pos,
+          fmt::format(
+              "truncated or corrupt: list count {} in {} {} (property {}) overruns the file ({} bytes left)",
+              n, e.name, r, p.name, remaining(pos) - head));
     return n;
   }
 
   /// Walks one record of `e` starting at `pos`; fills `offsets` (start of each property) when
   /// given and returns the position after the record.
-  std::size_t walk_record(const ply::Element& e, std::uint64_t r, std::size_t pos, std::vector<std::size_t>* offsets) const {
+  std::size_t walk_record(const ply::Element& e, std::uint64_t r, std::size_t pos,
+                          std::vector<std::size_t>* offsets) const {
     for (std::size_t i = 0; i < e.properties.size(); ++i) {
       if (offsets) (*offsets)[i] = pos;
       pos = skip_property(e, r, e.properties[i], pos);
@@ -468,37 +527,40 @@ struct Reader {
     check_fits(e, pos);
     const std::size_t rec = e.min_binary_size();
     std::vector<std::size_t> off(e.properties.size());
-    for (std::size_t i = 0, o = 0; i < off.size(); o += ply::scalar_size(e.properties[i].type), ++i) off[i] = o;
+    for (std::size_t i = 0, o = 0; i < off.size(); o += ply::scalar_size(e.properties[i].type), ++i)
+      off[i] = o;
     const auto& P = e.properties;
     const auto xi = [&](int k) { return static_cast<std::size_t>(layout.xyz[k]); };
-    const bool xyz_f32 = !swap && P[xi(0)].type == Scalar::f32 && P[xi(1)].type == Scalar::f32 &&
-                         P[xi(2)].type == Scalar::f32;
+    const bool xyz_f32 =
+        !swap && P[xi(0)].type == Scalar::f32 && P[xi(1)].type == Scalar::f32 && P[xi(2)].type == Scalar::f32;
     const bool xyz_only = !layout.normals() && !layout.colors() && layout.intensity < 0;
-    const bool packed = xyz_f32 && xyz_only && rec == 12 && off[xi(0)] == 0 && off[xi(1)] == 4 && off[xi(2)] == 8;
+    const bool packed =
+        xyz_f32 && xyz_only && rec == 12 && off[xi(0)] == 0 && off[xi(1)] == 4 && off[xi(2)] == 8;
     const char* base = bytes.data() + pos;
     const std::size_t chunks = chunk_count(n, kChunk);
     std::vector<std::size_t> bad(chunks, 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t c = r.begin(); c < r.end(); ++c) {
-        const std::size_t b = c * kChunk, end = std::min(n, b + kChunk);
-        if (packed) {
-          std::memcpy(static_cast<void*>(cloud.positions.data() + b), base + b * 12, (end - b) * 12);
-        } else if (xyz_f32 && xyz_only) {
-          for (std::size_t i = b; i < end; ++i) {
-            const char* p = base + i * rec;
-            auto& v = cloud.positions[i];
-            std::memcpy(&v[0], p + off[xi(0)], 4);
-            std::memcpy(&v[1], p + off[xi(1)], 4);
-            std::memcpy(&v[2], p + off[xi(2)], 4);
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t c = r.begin(); c < r.end(); ++c) {
+            const std::size_t b = c * kChunk, end = std::min(n, b + kChunk);
+            if (packed) {
+              std::memcpy(static_cast<void*>(cloud.positions.data() + b), base + b * 12, (end - b) * 12);
+            } else if (xyz_f32 && xyz_only) {
+              for (std::size_t i = b; i < end; ++i) {
+                const char* p = base + i * rec;
+                auto& v = cloud.positions[i];
+                std::memcpy(&v[0], p + off[xi(0)], 4);
+                std::memcpy(&v[1], p + off[xi(1)], 4);
+                std::memcpy(&v[2], p + off[xi(2)], 4);
+              }
+            } else {
+              decode_columns(base, rec, off, b, end);
+            }
+            std::size_t k = 0;
+            for (std::size_t i = b; i < end; ++i) k += !finite_bits(cloud.positions[i]);
+            bad[c] = k;
           }
-        } else {
-          decode_columns(base, rec, off, b, end);
-        }
-        std::size_t k = 0;
-        for (std::size_t i = b; i < end; ++i) k += !finite_bits(cloud.positions[i]);
-        bad[c] = k;
-      }
-    });
+        });
     for (auto k : bad) nonfinite += k;
     return pos + n * rec;
   }
@@ -545,13 +607,12 @@ struct Reader {
   /// The next whitespace-separated token, or empty at end of file.
   std::string_view token() {
     const std::uint64_t before = line;
-    while (cur < end && (*cur == ' ' || *cur == '\t' || *cur == '\r' || *cur == '\n' || *cur == '\v' || *cur == '\f')) {
+    while (cur < end && is_ws(*cur)) {
       if (*cur == '\n') ++line;
       ++cur;
     }
     const char* b = cur;
-    while (cur < end && !(*cur == ' ' || *cur == '\t' || *cur == '\r' || *cur == '\n' || *cur == '\v' || *cur == '\f'))
-      ++cur;
+    while (cur < end && !is_ws(*cur)) ++cur;
     if (cur == b) line = before;  // at end of file: report the last line with data
     return {b, static_cast<std::size_t>(cur - b)};
   }
@@ -559,22 +620,26 @@ struct Reader {
   std::string_view need_token(const ply::Element& e, std::uint64_t r, const ply::Property& p) {
     const auto t = token();
     if (t.empty())
-      fail(file, fmt::format("truncated: the file ends inside {} {} (property {}; the header declares {})", e.name, r,
-                             p.name, e.count),
+      fail(file,
+           fmt::format("truncated: the file ends inside {} {} (property {}; the header declares {})", e.name,
+                       r, p.name, e.count),
            Location::line(line));
     return t;
   }
 
-  [[noreturn]] void bad_number(std::string_view t, const ply::Element& e, std::uint64_t r, const ply::Property& p,
-                               const char* expected) const {
+  [[noreturn]] void bad_number(std::string_view t, const ply::Element& e, std::uint64_t r,
+                               const ply::Property& p, const char* expected) const {
     std::string shown(t.substr(0, 40));
     for (auto& c : shown)
       if (static_cast<unsigned char>(c) < 32 || c == 127) c = '?';
-    fail(file, fmt::format("bad number '{}' in {} {} (property {}, expected {})", shown, e.name, r, p.name, expected),
+    fail(file,
+         fmt::format("bad number '{}' in {} {} (property {}, expected {})", shown, e.name, r, p.name,
+                     expected),
          Location::line(line));
   }
 
-  double number(std::string_view t, Scalar type, const ply::Element& e, std::uint64_t r, const ply::Property& p) {
+  double number(std::string_view t, Scalar type, const ply::Element& e, std::uint64_t r,
+                const ply::Property& p) {
     const char* b = t.data();
     const char* z = t.data() + t.size();
     if (b < z && *b == '+' && z - b > 1 && *(b + 1) != '-') ++b;
@@ -604,11 +669,14 @@ struct Reader {
 
   std::int64_t list_count(const ply::Element& e, std::uint64_t r, const ply::Property& p) {
     const std::int64_t n = integer(need_token(e, r, p), e, r, p);
-    if (n < 0) fail(file, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name),
-                    Location::line(line));
+    if (n < 0)
+      fail(file, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name),
+           Location::line(line));
     if (static_cast<std::uint64_t>(n) > static_cast<std::uint64_t>(end - cur) / 2 + 1)
-      fail(file, fmt::format("truncated or corrupt: list count {} in {} {} (property {}) overruns the file ({} bytes left)", n, e.name, r,
-                             p.name, end - cur),
+      fail(file,
+           fmt::format(
+               "truncated or corrupt: list count {} in {} {} (property {}) overruns the file ({} bytes left)",
+               n, e.name, r, p.name, end - cur),
            Location::line(line));
     return n;
   }
@@ -664,7 +732,8 @@ struct Reader {
     if (layout.colors()) {
       std::uint8_t c[3];
       for (int k = 0; k < 3; ++k)
-        c[k] = to_color(at(layout.color[k]), vertex->properties[static_cast<std::size_t>(layout.color[k])].type);
+        c[k] =
+            to_color(at(layout.color[k]), vertex->properties[static_cast<std::size_t>(layout.color[k])].type);
       cloud.colors[i] = {c[0], c[1], c[2]};
     }
     if (layout.intensity >= 0) cloud.intensity[i] = static_cast<float>(at(layout.intensity));
@@ -675,13 +744,14 @@ struct Reader {
 // ---- the writer ------------------------------------------------------------------------------
 
 std::string header_text(const PointCloud& c, const char* format, const char* index_type) {
-  std::string s = fmt::format("ply\nformat {} 1.0\ncomment generated by cleanpath {}\nelement vertex {}\n", format,
-                              CLEANPATH_VERSION, c.size());
+  std::string s = fmt::format("ply\nformat {} 1.0\ncomment generated by cleanpath {}\nelement vertex {}\n",
+                              format, CLEANPATH_VERSION, c.size());
   s += "property float x\nproperty float y\nproperty float z\n";
   if (c.has_normals()) s += "property float nx\nproperty float ny\nproperty float nz\n";
   if (c.has_colors()) s += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   if (c.has_intensity()) s += "property float intensity\n";
-  if (c.is_mesh()) s += fmt::format("element face {}\nproperty list uchar {} vertex_indices\n", c.faces.size(), index_type);
+  if (c.is_mesh())
+    s += fmt::format("element face {}\nproperty list uchar {} vertex_indices\n", c.faces.size(), index_type);
   s += "end_header\n";
   return s;
 }
@@ -698,10 +768,11 @@ void write_chunked(AtomicFile& f, std::size_t n, std::size_t chunk, std::size_t 
   for (auto& b : buf) b = std::make_unique_for_overwrite<char[]>(chunk * max_item);
   for (std::size_t g = 0; g < chunks; g += group) {
     const std::size_t ge = std::min(chunks, g + group);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(g, ge, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t c = r.begin(); c < r.end(); ++c)
-        used[c - g] = fill(c * chunk, std::min(n, (c + 1) * chunk), buf[c - g].get());
-    });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(g, ge, 1),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t c = r.begin(); c < r.end(); ++c)
+                          used[c - g] = fill(c * chunk, std::min(n, (c + 1) * chunk), buf[c - g].get());
+                      });
     for (std::size_t c = g; c < ge; ++c) f.write(buf[c - g].get(), used[c - g]);
   }
 }
@@ -710,7 +781,8 @@ template <bool Swap>
 std::size_t encode_vertices(const PointCloud& c, std::size_t rec, std::size_t b, std::size_t e, char* out) {
   std::size_t o = 0;
   for (std::size_t i = b; i < e; ++i)
-    for (int k = 0; k < 3; ++k) store<float>(out + (i - b) * rec + 4 * static_cast<std::size_t>(k), c.positions[i][k], Swap);
+    for (int k = 0; k < 3; ++k)
+      store<float>(out + (i - b) * rec + 4 * static_cast<std::size_t>(k), c.positions[i][k], Swap);
   o += 12;
   if (c.has_normals()) {
     for (std::size_t i = b; i < e; ++i)
@@ -744,7 +816,8 @@ std::size_t encode_faces(const PointCloud& c, std::size_t b, std::size_t e, char
 
 void write_binary(AtomicFile& f, const PointCloud& c, bool big, bool uint_index) {
   const bool swap = big == kNativeLittle;
-  const std::size_t rec = 12 + (c.has_normals() ? 12 : 0) + (c.has_colors() ? 3 : 0) + (c.has_intensity() ? 4 : 0);
+  const std::size_t rec =
+      12 + (c.has_normals() ? 12 : 0) + (c.has_colors() ? 3 : 0) + (c.has_intensity() ? 4 : 0);
   if (rec == 12 && !swap) {
     f.write(c.positions.data(), c.size() * 12);  // the file layout is the memory layout
   } else {
@@ -754,8 +827,11 @@ void write_binary(AtomicFile& f, const PointCloud& c, bool big, bool uint_index)
   }
   if (!c.is_mesh()) return;
   write_chunked(f, c.faces.size(), kChunk, 13, [&](std::size_t b, std::size_t e, char* out) {
-    if (uint_index) return swap ? encode_faces<true, std::uint32_t>(c, b, e, out) : encode_faces<false, std::uint32_t>(c, b, e, out);
-    return swap ? encode_faces<true, std::int32_t>(c, b, e, out) : encode_faces<false, std::int32_t>(c, b, e, out);
+    if (uint_index)
+      return swap ? encode_faces<true, std::uint32_t>(c, b, e, out)
+                  : encode_faces<false, std::uint32_t>(c, b, e, out);
+    return swap ? encode_faces<true, std::int32_t>(c, b, e, out)
+                : encode_faces<false, std::int32_t>(c, b, e, out);
   });
 }
 
@@ -809,8 +885,10 @@ PointCloud read_ply(const fs::path& path, ReadReport* report) {
   const MappedFile mf(path);
   Reader rd(path, mf.view());
   rd.read_header();
-  if (rd.h.encoding == ply::Encoding::ascii) rd.read_ascii();
-  else rd.read_binary();
+  if (rd.h.encoding == ply::Encoding::ascii)
+    rd.read_ascii();
+  else
+    rd.read_binary();
   if (rd.nonfinite > 0) drop_non_finite(rd.cloud);
   if (report) {
     report->format = std::string("ply ") + ply::encoding_name(rd.h.encoding);
@@ -827,16 +905,19 @@ void write_ply(const fs::path& path, const PointCloud& cloud, Encoding encoding)
   if (encoding == Encoding::binary_compressed)
     fail(path, "PLY has no compressed encoding (use ascii, binary or binary_big_endian)");
   if (!cloud.consistent())
-    fail(path, "cannot write an inconsistent cloud (attribute sizes differ from the point count, or a face "
-               "indexes a missing point)");
+    fail(path,
+         "cannot write an inconsistent cloud (attribute sizes differ from the point count, or a face "
+         "indexes a missing point)");
   const bool uint_index = cloud.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
-  const char* format = encoding == Encoding::ascii             ? "ascii"
+  const char* format = encoding == Encoding::ascii               ? "ascii"
                        : encoding == Encoding::binary_big_endian ? "binary_big_endian"
                                                                  : "binary_little_endian";
   AtomicFile f(path);
   f.write(header_text(cloud, format, uint_index ? "uint" : "int"));
-  if (encoding == Encoding::ascii) write_ascii(f, cloud);
-  else write_binary(f, cloud, encoding == Encoding::binary_big_endian, uint_index);
+  if (encoding == Encoding::ascii)
+    write_ascii(f, cloud);
+  else
+    write_binary(f, cloud, encoding == Encoding::binary_big_endian, uint_index);
   f.commit();
 }
 

@@ -20,23 +20,34 @@ std::optional<Scalar> parse_scalar(std::string_view n) {
 
 const char* scalar_name(Scalar t) {
   switch (t) {
-    case Scalar::i8: return "char";
-    case Scalar::u8: return "uchar";
-    case Scalar::i16: return "short";
-    case Scalar::u16: return "ushort";
-    case Scalar::i32: return "int";
-    case Scalar::u32: return "uint";
-    case Scalar::f32: return "float";
-    case Scalar::f64: return "double";
+    case Scalar::i8:
+      return "char";
+    case Scalar::u8:
+      return "uchar";
+    case Scalar::i16:
+      return "short";
+    case Scalar::u16:
+      return "ushort";
+    case Scalar::i32:
+      return "int";
+    case Scalar::u32:
+      return "uint";
+    case Scalar::f32:
+      return "float";
+    case Scalar::f64:
+      return "double";
   }
   return "?";
 }
 
 const char* encoding_name(Encoding e) {
   switch (e) {
-    case Encoding::ascii: return "ascii";
-    case Encoding::binary_little_endian: return "binary_little_endian";
-    case Encoding::binary_big_endian: return "binary_big_endian";
+    case Encoding::ascii:
+      return "ascii";
+    case Encoding::binary_little_endian:
+      return "binary_little_endian";
+    case Encoding::binary_big_endian:
+      return "binary_big_endian";
   }
   return "?";
 }
@@ -104,7 +115,9 @@ Header parse_header(const std::filesystem::path& file, std::string_view bytes) {
 
   std::string_view line;
   if (!next_line(line) || line != "ply")
-    fail(file, bytes.empty() ? "empty file, not a PLY file" : "not a PLY file (missing \"ply\" magic on the first line)",
+    fail(file,
+         bytes.empty() ? "empty file, not a PLY file"
+                       : "not a PLY file (missing \"ply\" magic on the first line)",
          Location::line(1));
 
   bool have_format = false;
@@ -118,25 +131,38 @@ Header parse_header(const std::filesystem::path& file, std::string_view bytes) {
     if (key == "format") {
       if (have_format) fail(file, "second format line in the PLY header", here);
       if (w.size() != 3)
-        fail(file, "bad format line '" + shown(line) + "' (expected 'format ascii|binary_little_endian|binary_big_endian 1.0')", here);
-      if (w[1] == "ascii") h.encoding = Encoding::ascii;
-      else if (w[1] == "binary_little_endian") h.encoding = Encoding::binary_little_endian;
-      else if (w[1] == "binary_big_endian") h.encoding = Encoding::binary_big_endian;
-      else fail(file, "unknown PLY format '" + shown(w[1]) + "' (expected ascii, binary_little_endian or binary_big_endian)", here);
+        fail(file,
+             "bad format line '" + shown(line) +
+                 "' (expected 'format ascii|binary_little_endian|binary_big_endian 1.0')",
+             here);
+      if (w[1] == "ascii")
+        h.encoding = Encoding::ascii;
+      else if (w[1] == "binary_little_endian")
+        h.encoding = Encoding::binary_little_endian;
+      else if (w[1] == "binary_big_endian")
+        h.encoding = Encoding::binary_big_endian;
+      else
+        fail(file,
+             "unknown PLY format '" + shown(w[1]) +
+                 "' (expected ascii, binary_little_endian or binary_big_endian)",
+             here);
       if (w[2] != "1.0") fail(file, "unsupported PLY version '" + shown(w[2]) + "' (expected 1.0)", here);
       have_format = true;
       continue;
     }
     if (!have_format) fail(file, "the PLY header must give its format line right after \"ply\"", here);
     if (key == "element") {
-      if (w.size() != 3) fail(file, "bad element line '" + shown(line) + "' (expected 'element NAME COUNT')", here);
+      if (w.size() != 3)
+        fail(file, "bad element line '" + shown(line) + "' (expected 'element NAME COUNT')", here);
       Element e;
       e.name = std::string(w[1]);
       e.line = line_no;
       const auto cs = w[2];
       const auto r = std::from_chars(cs.data(), cs.data() + cs.size(), e.count);
       if (r.ec != std::errc{} || r.ptr != cs.data() + cs.size() || e.count > (std::uint64_t{1} << 63))
-        fail(file, "bad count '" + shown(cs) + "' for element " + e.name + " (expected a non-negative integer)", here);
+        fail(file,
+             "bad count '" + shown(cs) + "' for element " + e.name + " (expected a non-negative integer)",
+             here);
       for (const auto& other : h.elements)
         if (other.name == e.name) fail(file, "element " + e.name + " declared twice", here);
       h.elements.push_back(std::move(e));
@@ -148,10 +174,14 @@ Header parse_header(const std::filesystem::path& file, std::string_view bytes) {
       Property p;
       if (w.size() >= 2 && w[1] == "list") {
         if (w.size() != 5)
-          fail(file, "bad list property line '" + shown(line) + "' (expected 'property list COUNT_TYPE ITEM_TYPE NAME')", here);
+          fail(file,
+               "bad list property line '" + shown(line) +
+                   "' (expected 'property list COUNT_TYPE ITEM_TYPE NAME')",
+               here);
         const auto ct = parse_scalar(w[2]);
         if (!ct) fail(file, "unknown property type '" + shown(w[2]) + "'", here);
-        if (!is_integer(*ct)) fail(file, "list count type must be an integer type, not '" + std::string(w[2]) + "'", here);
+        if (!is_integer(*ct))
+          fail(file, "list count type must be an integer type, not '" + std::string(w[2]) + "'", here);
         const auto it = parse_scalar(w[3]);
         if (!it) fail(file, "unknown property type '" + shown(w[3]) + "'", here);
         p.is_list = true;
@@ -159,13 +189,15 @@ Header parse_header(const std::filesystem::path& file, std::string_view bytes) {
         p.type = *it;
         p.name = std::string(w[4]);
       } else {
-        if (w.size() != 3) fail(file, "bad property line '" + shown(line) + "' (expected 'property TYPE NAME')", here);
+        if (w.size() != 3)
+          fail(file, "bad property line '" + shown(line) + "' (expected 'property TYPE NAME')", here);
         const auto t = parse_scalar(w[1]);
         if (!t) fail(file, "unknown property type '" + shown(w[1]) + "'", here);
         p.type = *t;
         p.name = std::string(w[2]);
       }
-      if (e.find(p.name) >= 0) fail(file, "property " + p.name + " declared twice in element " + e.name, here);
+      if (e.find(p.name) >= 0)
+        fail(file, "property " + p.name + " declared twice in element " + e.name, here);
       e.properties.push_back(std::move(p));
       continue;
     }

@@ -25,21 +25,23 @@ enum class Scalar : std::uint8_t { i8, u8, i16, u16, i32, u32, f32, f64 };
 constexpr std::size_t scalar_size(Scalar t) {
   switch (t) {
     case Scalar::i8:
-    case Scalar::u8: return 1;
+    case Scalar::u8:
+      return 1;
     case Scalar::i16:
-    case Scalar::u16: return 2;
+    case Scalar::u16:
+      return 2;
     case Scalar::i32:
     case Scalar::u32:
-    case Scalar::f32: return 4;
-    case Scalar::f64: return 8;
+    case Scalar::f32:
+      return 4;
+    case Scalar::f64:
+      return 8;
   }
   return 0;
 }
 constexpr bool is_integer(Scalar t) { return t != Scalar::f32 && t != Scalar::f64; }
 /// True for the signed integer types (char, short, int).
-constexpr bool is_signed_integer(Scalar t) {
-  return t == Scalar::i8 || t == Scalar::i16 || t == Scalar::i32;
-}
+constexpr bool is_signed_integer(Scalar t) { return t == Scalar::i8 || t == Scalar::i16 || t == Scalar::i32; }
 /// The type named `name` ("uchar", "uint8", "float32", ...), or nothing.
 std::optional<Scalar> parse_scalar(std::string_view name);
 /// The PLY 1.0 name ("uchar", "float", ...).
@@ -47,9 +49,9 @@ const char* scalar_name(Scalar t);
 
 struct Property {
   std::string name;
-  Scalar type = Scalar::f32;        ///< value type (list items for a list)
+  Scalar type = Scalar::f32;  ///< value type (list items for a list)
   bool is_list = false;
-  Scalar count_type = Scalar::u8;   ///< list count type (integer)
+  Scalar count_type = Scalar::u8;  ///< list count type (integer)
 };
 
 struct Element {
@@ -72,8 +74,8 @@ const char* encoding_name(Encoding e);
 struct Header {
   Encoding encoding = Encoding::ascii;
   std::vector<Element> elements;
-  std::size_t data_offset = 0;   ///< first byte after the end_header line
-  std::uint64_t data_line = 0;   ///< 1-based line number of the first data line (ascii)
+  std::size_t data_offset = 0;  ///< first byte after the end_header line
+  std::uint64_t data_line = 0;  ///< 1-based line number of the first data line (ascii)
 };
 
 /// Parses the header at the start of `bytes`; throws Error naming `file` at the offending line.

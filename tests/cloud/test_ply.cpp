@@ -48,7 +48,9 @@ std::string error_of(const fs::path& p) {
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
-bool same_bits(float a, float b) { return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b); }
+bool same_bits(float a, float b) {
+  return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b);
+}
 
 void expect_same_cloud(const PointCloud& a, const PointCloud& b) {
   ASSERT_EQ(a.size(), b.size());
@@ -63,16 +65,17 @@ void expect_same_cloud(const PointCloud& a, const PointCloud& b) {
       }
     }
   for (std::size_t i = 0; i < a.colors.size(); ++i) EXPECT_EQ(a.colors[i], b.colors[i]) << i;
-  for (std::size_t i = 0; i < a.intensity.size(); ++i) EXPECT_TRUE(same_bits(a.intensity[i], b.intensity[i])) << i;
+  for (std::size_t i = 0; i < a.intensity.size(); ++i)
+    EXPECT_TRUE(same_bits(a.intensity[i], b.intensity[i])) << i;
   EXPECT_EQ(a.faces, b.faces);
 }
 
 /// A cloud with every attribute and awkward floats (subnormal, -0, extremes, non-terminating decimals).
 PointCloud awkward_mesh() {
   PointCloud c;
-  const float special[] = {0.1f, -0.0f, 1e-40f, std::numeric_limits<float>::denorm_min(),
-                           std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest(),
-                           std::numeric_limits<float>::min(), 3.14159274f, 1234567.9f, -2.5e-7f, 1.0f / 3.0f};
+  using L = std::numeric_limits<float>;
+  const float special[] = {0.1f,     -0.0f,       1e-40f,     L::denorm_min(), L::max(),   L::lowest(),
+                           L::min(), 3.14159274f, 1234567.9f, -2.5e-7f,        1.0f / 3.0f};
   const std::size_t n = 200;
   for (std::size_t i = 0; i < n; ++i) {
     const float a = special[i % std::size(special)];
@@ -95,8 +98,9 @@ PointCloud awkward_mesh() {
 TEST(Ply, RoundTripEveryEncodingBitExactWithAllAttributesAndFaces) {
   test::TempDir dir;
   const PointCloud c = awkward_mesh();
-  for (auto [enc, name] : {std::pair{Encoding::ascii, "ascii"}, std::pair{Encoding::binary, "binary_little_endian"},
-                           std::pair{Encoding::binary_big_endian, "binary_big_endian"}}) {
+  for (auto [enc, name] :
+       {std::pair{Encoding::ascii, "ascii"}, std::pair{Encoding::binary, "binary_little_endian"},
+        std::pair{Encoding::binary_big_endian, "binary_big_endian"}}) {
     SCOPED_TRACE(name);
     const auto p = dir / (std::string(name) + ".ply");
     write_ply(p, c, enc);
@@ -109,7 +113,7 @@ TEST(Ply, RoundTripEveryEncodingBitExactWithAllAttributesAndFaces) {
     expect_same_cloud(c, back);
     EXPECT_EQ(rep.format, std::string("ply ") + name);
     EXPECT_EQ(rep.fields, (std::vector<std::string>{"x", "y", "z", "nx", "ny", "nz", "red", "green", "blue",
-                                                     "intensity", }));
+                                                    "intensity"}));
     EXPECT_EQ(rep.points_in_file, c.size());
     EXPECT_EQ(rep.faces_in_file, c.faces.size());
     EXPECT_EQ(rep.non_finite_dropped, 0u);
@@ -121,7 +125,8 @@ TEST(Ply, RoundTripPlainCloudAndBinaryLayoutIsExact) {
   test::TempDir dir;
   PointCloud c;
   for (int i = 0; i < 100000; ++i)  // more than one parallel chunk
-    c.positions.emplace_back(static_cast<float>(i) * 0.5f, -static_cast<float>(i), 1e-3f * static_cast<float>(i));
+    c.positions.emplace_back(static_cast<float>(i) * 0.5f, -static_cast<float>(i),
+                             1e-3f * static_cast<float>(i));
   for (auto enc : {Encoding::ascii, Encoding::binary, Encoding::binary_big_endian}) {
     const auto p = dir / "plain.ply";
     write_ply(p, c, enc);
@@ -199,7 +204,8 @@ void check_type(const fs::path& dir, const char* type, const char* alias, std::v
       ASSERT_EQ(c.size(), pts.size());
       for (std::size_t i = 0; i < pts.size(); ++i)
         for (int k = 0; k < 3; ++k)
-          EXPECT_EQ(c.positions[i][k], static_cast<float>(pts[i][static_cast<std::size_t>(k)])) << i << " " << k;
+          EXPECT_EQ(c.positions[i][k], static_cast<float>(pts[i][static_cast<std::size_t>(k)]))
+              << i << " " << k;
     }
 }
 }  // namespace
@@ -298,7 +304,8 @@ void craft_busy(const fs::path& p, const char* format) {
                   "element edge 2\nproperty int vertex1\nproperty int vertex2\nend_header\n";
   if (ascii) {
     h += "1 2 0.5 0.25 9\n2 0 7\n";
-    h += "0.9 0 3 1 2 3 0 0 0 0 1 255\n0.8 1 0 0 0 0 1 0 128\n0.7 1 1 9 1 0 1 0 0 0\n0.6 0 2 1 1 1 0 0 0 -1 1\n";
+    h += "0.9 0 3 1 2 3 0 0 0 0 1 255\n0.8 1 0 0 0 0 1 0 128\n0.7 1 1 9 1 0 1 0 0 0\n0.6 0 2 1 1 1 0 0 0 -1 "
+         "1\n";
     h += "1 0\n0\n2 1 2\n0\n";
     h += "5 2 0.1 0.2 3 0 1 2 -1\n6 0 4 0 1 2 3 2\n7 1 0.5 2 0 1 3\n";
     h += "0 1\n2 3\n";
@@ -317,15 +324,38 @@ void craft_busy(const fs::path& p, const char* format) {
     for (int k = 0; k < nb[i]; ++k) b.put<std::int32_t>(k + 1);
     b.put(ys[i]).put(0.0f).put(ns[i][0]).put(ns[i][1]).put(ns[i][2]).put<std::uint8_t>(1);
   }
-  b.put<std::uint8_t>(1).put<std::int32_t>(0).put<std::uint8_t>(0).put<std::uint8_t>(2).put<std::int32_t>(1)
-      .put<std::int32_t>(2).put<std::uint8_t>(0);
+  b.put<std::uint8_t>(1)
+      .put<std::int32_t>(0)
+      .put<std::uint8_t>(0)
+      .put<std::uint8_t>(2)
+      .put<std::int32_t>(1)
+      .put<std::int32_t>(2)
+      .put<std::uint8_t>(0);
   // face 0: triangle 0 1 2; face 1: quad 0 1 2 3; face 2: a 2-index "polygon" (skipped).
-  b.put<std::int32_t>(5).put<std::uint8_t>(2).put(0.1f).put(0.2f).put<std::uint16_t>(3).put<std::uint32_t>(0)
-      .put<std::uint32_t>(1).put<std::uint32_t>(2).put<std::int16_t>(-1);
-  b.put<std::int32_t>(6).put<std::uint8_t>(0).put<std::uint16_t>(4).put<std::uint32_t>(0).put<std::uint32_t>(1)
-      .put<std::uint32_t>(2).put<std::uint32_t>(3).put<std::int16_t>(2);
-  b.put<std::int32_t>(7).put<std::uint8_t>(1).put(0.5f).put<std::uint16_t>(2).put<std::uint32_t>(0)
-      .put<std::uint32_t>(1).put<std::int16_t>(3);
+  b.put<std::int32_t>(5)
+      .put<std::uint8_t>(2)
+      .put(0.1f)
+      .put(0.2f)
+      .put<std::uint16_t>(3)
+      .put<std::uint32_t>(0)
+      .put<std::uint32_t>(1)
+      .put<std::uint32_t>(2)
+      .put<std::int16_t>(-1);
+  b.put<std::int32_t>(6)
+      .put<std::uint8_t>(0)
+      .put<std::uint16_t>(4)
+      .put<std::uint32_t>(0)
+      .put<std::uint32_t>(1)
+      .put<std::uint32_t>(2)
+      .put<std::uint32_t>(3)
+      .put<std::int16_t>(2);
+  b.put<std::int32_t>(7)
+      .put<std::uint8_t>(1)
+      .put(0.5f)
+      .put<std::uint16_t>(2)
+      .put<std::uint32_t>(0)
+      .put<std::uint32_t>(1)
+      .put<std::int16_t>(3);
   b.put<std::int32_t>(0).put<std::int32_t>(1).put<std::int32_t>(2).put<std::int32_t>(3);
   test::write_bytes(p, b.s);
 }
@@ -352,8 +382,8 @@ TEST(Ply, ExtraElementsListsAndPropertiesAreSkipped) {
     // The triangle, then the quad fanned from its first corner; the 2-index face is skipped.
     EXPECT_EQ(c.faces, (std::vector<Triangle>{{0, 1, 2}, {0, 1, 2}, {0, 2, 3}}));
     EXPECT_EQ(rep.faces_in_file, 3u);
-    EXPECT_EQ(rep.fields, (std::vector<std::string>{"confidence", "x", "neighbours", "y", "z", "nx", "ny", "nz",
-                                                     "alpha"}));
+    EXPECT_EQ(rep.fields, (std::vector<std::string>{"confidence", "x", "neighbours", "y", "z", "nx", "ny",
+                                                    "nz", "alpha"}));
   }
 }
 
@@ -439,8 +469,9 @@ std::string le_xyz(int n) {
 TEST(Ply, BadInputGivesOneClearErrorNamingFileProblemAndPlace) {
   const std::string bin = "ply\nformat binary_little_endian 1.0\n";
   const std::string asc = "ply\nformat ascii 1.0\n";
-  const std::string face_hdr = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                               "element face 1\nproperty list char int vertex_indices\nend_header\n";
+  const std::string face_hdr =
+      "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list char int vertex_indices\nend_header\n";
   const std::size_t face_body = (bin + face_hdr).size() + 36;  // byte of the face's list count
   Bytes neg_count;
   neg_count.put<std::int8_t>(-3);
@@ -449,80 +480,131 @@ TEST(Ply, BadInputGivesOneClearErrorNamingFileProblemAndPlace) {
   Bytes bad_index;
   bad_index.put<std::int8_t>(3).put<std::int32_t>(0).put<std::int32_t>(7).put<std::int32_t>(2);
   Bytes face_ok;
-  face_ok.put<std::int8_t>(3).put<std::int32_t>(0).put<std::int32_t>(1).put<std::int32_t>(2).put<std::int32_t>(9);
+  face_ok.put<std::int8_t>(3)
+      .put<std::int32_t>(0)
+      .put<std::int32_t>(1)
+      .put<std::int32_t>(2)
+      .put<std::int32_t>(9);
   Bytes neg_index;
   neg_index.put<std::int8_t>(3).put<std::int32_t>(0).put<std::int32_t>(1).put<std::int32_t>(-1);
 
   const std::vector<BadCase> cases = {
       {"empty", "", {"empty file", "(at line 1)"}},
-      {"magic", "plyx\nformat ascii 1.0\n" + kXyzHeader + "end_header\n", {"missing \"ply\" magic", "(at line 1)"}},
-      {"binary_garbage", std::string("\x7f" "ELF\x02\x01\x01\0\0", 9), {"not a PLY file"}},
+      {"magic",
+       "plyx\nformat ascii 1.0\n" + kXyzHeader + "end_header\n",
+       {"missing \"ply\" magic", "(at line 1)"}},
+      {"binary_garbage",
+       std::string("\x7f"
+                   "ELF\x02\x01\x01\0\0",
+                   9),
+       {"not a PLY file"}},
       {"format_missing", "ply\n" + kXyzHeader + "end_header\n", {"format line", "(at line 2)"}},
-      {"format_unknown", "ply\nformat binary 1.0\n" + kXyzHeader + "end_header\n",
+      {"format_unknown",
+       "ply\nformat binary 1.0\n" + kXyzHeader + "end_header\n",
        {"unknown PLY format 'binary'", "(at line 2)"}},
-      {"format_short", "ply\nformat ascii\n" + kXyzHeader + "end_header\n", {"bad format line", "(at line 2)"}},
-      {"format_version", "ply\nformat ascii 2.0\n" + kXyzHeader + "end_header\n",
+      {"format_short",
+       "ply\nformat ascii\n" + kXyzHeader + "end_header\n",
+       {"bad format line", "(at line 2)"}},
+      {"format_version",
+       "ply\nformat ascii 2.0\n" + kXyzHeader + "end_header\n",
        {"unsupported PLY version '2.0'", "(at line 2)"}},
-      {"type_unknown", asc + "element vertex 1\nproperty float x\nproperty float128 y\nend_header\n",
+      {"type_unknown",
+       asc + "element vertex 1\nproperty float x\nproperty float128 y\nend_header\n",
        {"unknown property type 'float128'", "(at line 5)"}},
-      {"list_type_unknown", asc + kXyzHeader + "element face 1\nproperty list uchar long vertex_indices\nend_header\n",
+      {"list_type_unknown",
+       asc + kXyzHeader + "element face 1\nproperty list uchar long vertex_indices\nend_header\n",
        {"unknown property type 'long'", "(at line 8)"}},
-      {"list_count_float", asc + kXyzHeader + "element face 1\nproperty list float int vertex_indices\nend_header\n",
+      {"list_count_float",
+       asc + kXyzHeader + "element face 1\nproperty list float int vertex_indices\nend_header\n",
        {"list count type must be an integer type", "(at line 8)"}},
       {"end_header_missing", asc + kXyzHeader, {"missing end_header", "(at line 7)"}},
-      {"header_garbage", asc + kXyzHeader + "elephant 3\nend_header\n",
+      {"header_garbage",
+       asc + kXyzHeader + "elephant 3\nend_header\n",
        {"unexpected line in the PLY header: 'elephant 3'", "(at line 7)"}},
-      {"property_first", asc + "property float x\nelement vertex 1\nend_header\n",
+      {"property_first",
+       asc + "property float x\nelement vertex 1\nend_header\n",
        {"property before any element", "(at line 3)"}},
-      {"element_count", asc + "element vertex -5\nproperty float x\nend_header\n",
+      {"element_count",
+       asc + "element vertex -5\nproperty float x\nend_header\n",
        {"bad count '-5' for element vertex", "(at line 3)"}},
-      {"no_vertex", asc + "element point 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n",
+      {"no_vertex",
+       asc + "element point 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n",
        {"no vertex element"}},
-      {"no_z", asc + "element vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n",
+      {"no_z",
+       asc + "element vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n",
        {"no z property", "(at line 3)"}},
-      {"binary_truncated", bin + kXyzHeader + "end_header\n" + le_xyz(2).substr(0, 20),
+      {"binary_truncated",
+       bin + kXyzHeader + "end_header\n" + le_xyz(2).substr(0, 20),
        {"truncated", "2 vertex records of at least 12 bytes", "only 20 bytes",
         "(at byte " + std::to_string((bin + kXyzHeader + "end_header\n").size()) + ")"}},
-      {"ascii_truncated", asc + kXyzHeader + "end_header\n1 2 3\n4   5\n",
+      {"ascii_truncated",
+       asc + kXyzHeader + "end_header\n1 2 3\n4   5\n",
        {"truncated: the file ends inside vertex 1 (property z", "(at line 9)"}},
-      {"ascii_too_short", asc + kXyzHeader + "end_header\n1 2 3\n4\n",
+      {"ascii_too_short",
+       asc + kXyzHeader + "end_header\n1 2 3\n4\n",
        {"truncated or corrupt: the header declares 2 vertex records", "(at line 3)"}},
-      {"huge_count_binary", bin + "element vertex 1000000000000\nproperty float x\nproperty float y\n"
-                                  "property float z\nend_header\n" + std::string(1000, '\0'),
+      {"huge_count_binary",
+       bin +
+           "element vertex 1000000000000\nproperty float x\nproperty float y\n"
+           "property float z\nend_header\n" +
+           std::string(1000, '\0'),
        {"1000000000000 vertex records", "only 1000 bytes"}},
-      {"huge_count_ascii", asc + "element vertex 1000000000000\nproperty float x\nproperty float y\n"
-                                 "property float z\nend_header\n" + std::string(1000, '1'),
+      {"huge_count_ascii",
+       asc +
+           "element vertex 1000000000000\nproperty float x\nproperty float y\n"
+           "property float z\nend_header\n" +
+           std::string(1000, '1'),
        {"1000000000000 vertex records", "(at line 3)"}},
-      {"huge_face_count", bin + kXyzHeader + "element face 4000000000\nproperty list uchar int vertex_indices\n"
-                                             "end_header\n" + le_xyz(2) + std::string(1000, '\0'),
+      {"huge_face_count",
+       bin + kXyzHeader +
+           "element face 4000000000\nproperty list uchar int vertex_indices\n"
+           "end_header\n" +
+           le_xyz(2) + std::string(1000, '\0'),
        {"4000000000 face records", "(at least 24 of them taken by earlier elements)"}},
-      {"garbage_number", asc + kXyzHeader + "end_header\n1 2 3\n4 abc 6\n",
+      {"garbage_number",
+       asc + kXyzHeader + "end_header\n1 2 3\n4 abc 6\n",
        {"bad number 'abc' in vertex 1 (property y", "(at line 9)"}},
-      {"garbage_number2", asc + kXyzHeader + "end_header\n1 2 3\n4 5 6.0.1\n", {"bad number '6.0.1'", "(at line 9)"}},
-      {"negative_list_binary", bin + face_hdr + le_xyz(3) + neg_count.s,
+      {"garbage_number2",
+       asc + kXyzHeader + "end_header\n1 2 3\n4 5 6.0.1\n",
+       {"bad number '6.0.1'", "(at line 9)"}},
+      {"negative_list_binary",
+       bin + face_hdr + le_xyz(3) + neg_count.s,
        {"negative list count -3 in face 0", "(at byte " + std::to_string(face_body) + ")"}},
-      {"negative_list_ascii", asc + face_hdr + "0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n",
+      {"negative_list_ascii",
+       asc + face_hdr + "0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n",
        {"negative list count -3 in face 0", "(at line 13)"}},
-      {"list_overrun_binary", bin + face_hdr + le_xyz(3) + overrun.s,
+      {"list_overrun_binary",
+       bin + face_hdr + le_xyz(3) + overrun.s,
        {"list count 100 in face 0", "overruns the file", "(at byte " + std::to_string(face_body) + ")"}},
-      {"list_overrun_ascii", asc + face_hdr + "0 0 0\n1 0 0\n0 1 0\n100 0 1 2\n", {"list count 100 in face 0"}},
+      {"list_overrun_ascii",
+       asc + face_hdr + "0 0 0\n1 0 0\n0 1 0\n100 0 1 2\n",
+       {"list count 100 in face 0"}},
       {"list_truncated_binary",
-       bin + "element vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 2\n"
-             "property list char int vertex_indices\nproperty int flags\nend_header\n" + le_xyz(3) + face_ok.s,
+       bin +
+           "element vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 2\n"
+           "property list char int vertex_indices\nproperty int flags\nend_header\n" +
+           le_xyz(3) + face_ok.s,
        {"truncated: the file ends inside face 1 (property vertex_indices)"}},
       {"no_room_for_faces", bin + face_hdr + le_xyz(3), {"truncated", "1 face records"}},
-      {"index_range_binary", bin + face_hdr + le_xyz(3) + bad_index.s,
+      {"index_range_binary",
+       bin + face_hdr + le_xyz(3) + bad_index.s,
        {"face 0 has vertex index 7 out of range (the file has 3 vertices)",
         "(at byte " + std::to_string(face_body + 5) + ")"}},
-      {"index_negative_binary", bin + face_hdr + le_xyz(3) + neg_index.s, {"face 0 has vertex index -1 out of range"}},
-      {"index_range_ascii", asc + face_hdr + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
+      {"index_negative_binary",
+       bin + face_hdr + le_xyz(3) + neg_index.s,
+       {"face 0 has vertex index -1 out of range"}},
+      {"index_range_ascii",
+       asc + face_hdr + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
        {"face 0 has vertex index 3 out of range", "(at line 13)"}},
-      {"index_float_ascii", asc + face_hdr + "0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n",
+      {"index_float_ascii",
+       asc + face_hdr + "0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n",
        {"bad number '1.5' in face 0", "expected an integer"}},
-      {"vertex_list_x", asc + "element vertex 1\nproperty list uchar float x\nproperty float y\nproperty float z\n"
-                              "end_header\n1 1 2 3\n",
+      {"vertex_list_x",
+       asc + "element vertex 1\nproperty list uchar float x\nproperty float y\nproperty float z\n"
+             "end_header\n1 1 2 3\n",
        {"vertex property x is a list"}},
-      {"face_float_indices", asc + kXyzHeader + "element face 1\nproperty list uchar float vertex_indices\nend_header\n",
+      {"face_float_indices",
+       asc + kXyzHeader + "element face 1\nproperty list uchar float vertex_indices\nend_header\n",
        {"integer item type"}},
   };
   test::TempDir dir;
@@ -532,7 +614,8 @@ TEST(Ply, BadInputGivesOneClearErrorNamingFileProblemAndPlace) {
     test::write_bytes(p, c.bytes);
     const std::string msg = error_of(p);
     EXPECT_TRUE(contains(msg, p.string() + ": ")) << msg;
-    for (const auto& part : c.expect) EXPECT_TRUE(contains(msg, part)) << "missing '" << part << "' in: " << msg;
+    for (const auto& part : c.expect)
+      EXPECT_TRUE(contains(msg, part)) << "missing '" << part << "' in: " << msg;
   }
   EXPECT_TRUE(contains(error_of(dir / "absent.ply"), "absent.ply"));
 }
