@@ -188,6 +188,30 @@ TEST(Segment, SmallSlicesAreMergedWithANeighbourAndReported) {
   EXPECT_TRUE(found);
 }
 
+// A scan from one side (azimuth 0..200 deg only): the ring's hull would be the hull of an arc, so
+// W is 2 pi r_out and the sectors are those of the whole circle, not of the scanned arc.
+TEST(Segment, OneSidedScanKeepsTheFullCircleSectors) {
+  const PointCloud& full = paraboloid_cloud();
+  std::vector<std::uint8_t> keep(full.size());
+  for (std::size_t i = 0; i < full.size(); ++i) {
+    double a = std::atan2(double(full.positions[i].y()), double(full.positions[i].x()));
+    if (a < 0) a += 2 * kPi;
+    keep[i] = a < 200.0 * kPi / 180.0;
+  }
+  PointCloud half = full;
+  half.filter(keep);
+  const Slices a = segment(full, {}), b = segment(half, {});
+  expect_partition(b, half.size(), 30);
+  ASSERT_EQ(a.layers.size(), b.layers.size());
+  for (std::size_t k = 0; k < a.layers.size(); ++k) {
+    // 2 pi r_out takes the farthest point (noise up to ~4 sigma = 1.2 mm out) where the hull
+    // perimeter of a full ring averages round it; both see pixel centres (0.25 mm).
+    EXPECT_NEAR(b.layers[k].circumference_mm, a.layers[k].circumference_mm, 2 * kPi * (1.2 + 0.25))
+        << "layer " << k;
+    EXPECT_LE(std::abs(b.layers[k].sectors - a.layers[k].sectors), 1) << "layer " << k;
+  }
+}
+
 TEST(Segment, TinyCloudIsOneSlice) {
   PointCloud cloud;
   for (int i = 0; i < 10; ++i) cloud.positions.emplace_back(100.0f * std::cos(i * 0.6f), 100.0f * std::sin(i * 0.6f), float(i));
@@ -225,9 +249,11 @@ TEST(Segment, PaperLayeringGivesHcosThetaBands) {
     zmin = std::min(zmin, double(q.z()));
     zmax = std::max(zmax, double(q.z()));
   }
-  // G = ceil(H / (h cos theta)), H = 1200 mm plus the noise at both ends: 15 or 16 layers of 80 mm.
-  EXPECT_EQ(s.layers.size(), static_cast<std::size_t>(std::ceil((zmax - zmin) / 80.0)));
-  for (std::size_t k = 0; k + 1 < s.layers.size(); ++k) EXPECT_NEAR(s.layers[k].z_max - s.layers[k].z_min, 80.0, 1e-9);
+  // G = ceil(H / (h cos theta)), H = 1200 mm plus the noise at both ends: 15 or 16 layers of
+  // dh = 100 cos(36.87 deg) = 79.9999 mm.
+  const double dh = 100.0 * std::cos(36.87 * kPi / 180.0);
+  EXPECT_EQ(s.layers.size(), static_cast<std::size_t>(std::ceil((zmax - zmin) / dh)));
+  for (std::size_t k = 0; k + 1 < s.layers.size(); ++k) EXPECT_NEAR(s.layers[k].z_max - s.layers[k].z_min, dh, 1e-9);
 }
 
 TEST(Segment, OverlapShrinksTheBandsAndSectors) {

@@ -12,15 +12,25 @@
 //  - Layering::adaptive (default, beyond the paper): the meridian profile r(z) is measured from the
 //    cloud (segment/layers.hpp) and the boundaries are placed at equal slant height (arc length
 //    along the meridian) p' = S / ceil(S / p) <= p, where S is the meridian length from the base
-//    to the apex. The apex cap is the last layer (it has slant height p' too).
+//    to the apex. Equal bands (rather than bands of exactly p plus a sliver at the apex) keep every
+//    band within the cleaning range and leave no thin leftover layer. The apex cap is the last
+//    layer: a disc of meridian radius p' around the apex.
 // Sectors (paper 2.2.1, "Projection-based point cloud segmentation", Figs. 6-7): per layer the
 // points are projected onto XY into an image of `pixel_mm` pixels, binarised, closed
 // (morphology), and the ring's outer contour gives the circumference W; n = ceil(W / w') sectors
 // with w' = w * (1 - overlap), alpha = 2 pi / n, sector k covering azimuth [k alpha, (k+1) alpha).
 // Points are labelled through the label image (Labelling::projection, the paper's method) or
 // directly by atan2 about the axis (Labelling::polar). See segment/projection.hpp.
-// Slices with fewer than min_points points are merged into a neighbour (segment/merge rules in
-// segment.cpp), and every merge is reported in Slices::merged_notes.
+// The cap layer is sectored like any band from its rim circumference: one slice when the rim is
+// at most w' round (a pointed nose), otherwise n wedges meeting at the apex, each with a rim arc
+// <= w' and a meridian length p' <= h, i.e. the same patch size as every other slice.
+// Overlap shrinks both the band pitch (h) and the sector arc (w), so neighbouring cleaning
+// patches of the full h x w share that fraction.
+// Slices with fewer than min_points points are merged with an adjacent sector of the same layer
+// (the one with fewer points; ties: the smaller angular gap, then the preceding one) until all
+// are large enough; a layer left with a single small slice joins the slice at its azimuth in the
+// nearest layer below (else above). Sectors without points (scan gaps) are not slices. Every
+// merge and gap is reported in Slices::merged_notes.
 //
 // Deterministic: the same cloud and params give the same Slices whatever the thread count.
 
