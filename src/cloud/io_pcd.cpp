@@ -20,8 +20,8 @@
 //
 // Writes v0.7: x y z [normal_x normal_y normal_z] [rgb] [intensity], all F 4, rgb packed as the
 // float whose bits are 0x00RRGGBB (alpha 0, so never a NaN pattern), WIDTH = points, HEIGHT 1. ASCII
-// floats are the shortest text that reads back to the same float; ascii rgb is written as the
-// packed integer, like PCL.
+// floats are the shortest text that reads back to the same float; in ascii, rgb is declared TYPE U
+// and written as the packed integer, as PCL 1.13 does (PCL reads an F rgb token as a float value).
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -342,6 +342,14 @@ struct Column {
   Kind kind = Kind::f32;
 };
 
+/// double -> float without undefined behaviour: magnitudes beyond the float range become infinite.
+inline float narrow(double v) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  if (v > kMax) return std::numeric_limits<float>::infinity();
+  if (v < -kMax) return -std::numeric_limits<float>::infinity();
+  return static_cast<float>(v);
+}
+
 template <typename T>
 inline T load(const std::uint8_t* p) {
   T v;
@@ -353,7 +361,7 @@ inline float load_float(const Column& c, std::size_t i) {
   const std::uint8_t* p = c.base + i * c.stride;
   switch (c.kind) {
     case Kind::f32: return load<float>(p);
-    case Kind::f64: return static_cast<float>(load<double>(p));
+    case Kind::f64: return narrow(load<double>(p));
     case Kind::i8: return static_cast<float>(load<std::int8_t>(p));
     case Kind::u8: return static_cast<float>(load<std::uint8_t>(p));
     case Kind::i16: return static_cast<float>(load<std::int16_t>(p));
@@ -526,7 +534,7 @@ float ascii_value(const fs::path& path, const Field& f, std::string_view t, std:
       if (parse_float(t, v)) return v;
     } else {
       double v;
-      if (parse_double(t, v)) return static_cast<float>(v);
+      if (parse_double(t, v)) return narrow(v);
     }
   } else {
     std::int64_t i;
@@ -537,7 +545,7 @@ float ascii_value(const fs::path& path, const Field& f, std::string_view t, std:
     std::uint64_t u;
     if (parse_u64(s, u)) return static_cast<float>(u);
     double d;
-    if (parse_double(t, d)) return static_cast<float>(d);
+    if (parse_double(t, d)) return narrow(d);
   }
   fail(path, fmt::format("'{}' is not a number (field {})", shown(t), f.name), Location::line(line));
 }
@@ -650,12 +658,13 @@ std::vector<OutField> out_fields(const PointCloud& c) {
   return f;
 }
 
-std::string make_header(const std::vector<OutField>& fields, std::size_t points, const char* data) {
+std::string make_header(const std::vector<OutField>& fields, std::size_t points, const char* data,
+                        bool ascii) {
   std::string names, sizes, types, counts;
   for (const OutField& f : fields) {
     names += std::string(" ") + f.name;
     sizes += " 4";
-    types += " F";
+    types += (ascii && f.source == 6) ? " U" : " F";  // ascii rgb is the packed integer (as PCL)
     counts += " 1";
   }
   return fmt::format(
@@ -786,7 +795,7 @@ void write_pcd(const fs::path& path, const PointCloud& cloud, Encoding encoding)
     fail(path, fmt::format("{} points exceed the PCD WIDTH limit (2^32 - 1)", cloud.size()));
   const std::vector<OutField> fields = out_fields(cloud);
   AtomicFile out(path);
-  out.write(make_header(fields, cloud.size(), data));
+  out.write(make_header(fields, cloud.size(), data, encoding == Encoding::ascii));
   switch (encoding) {
     case Encoding::ascii: write_ascii_body(out, cloud, fields); break;
     case Encoding::binary: write_binary_body(out, cloud, fields); break;

@@ -89,8 +89,8 @@ std::size_t compress(std::span<const std::uint8_t> in, std::span<std::uint8_t> o
           *op++ = static_cast<std::uint8_t>(l - 7);
         }
         *op++ = static_cast<std::uint8_t>(d & 0xff);
-        // Remember the last two positions of the match so runs continue to find references.
-        for (std::size_t p = i + len - 2; p < i + len; ++p)
+        // Remember every position of the match, so later data finds references within the window.
+        for (std::size_t p = i + 1; p < i + len; ++p)
           if (p + kMinMatch <= n) table[hash3(load3(src + p))] = static_cast<std::uint32_t>(p + 1);
         i += len;
         ctrl = op++;
