@@ -11,6 +11,8 @@
 #include <cstring>
 #include <mutex>
 
+#include <fmt/format.h>
+
 #include "cleanpath/core/error.hpp"
 
 namespace cleanpath {
@@ -90,8 +92,8 @@ AtomicFile::AtomicFile(const fs::path& destination) : destination_(destination) 
 }
 
 std::string AtomicFile::fmt_temp_name(const fs::path& destination) {
-  return "." + destination.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-         std::to_string(g_counter.fetch_add(1));
+  // fmt rather than operator+: GCC 12 at -O3 reports a false -Wrestrict in chained string +.
+  return fmt::format(".{}.tmp-{}-{}", destination.filename().string(), ::getpid(), g_counter.fetch_add(1));
 }
 
 AtomicFile::~AtomicFile() {
