@@ -26,7 +26,6 @@
 #include <span>
 #include <string>
 #include <string_view>
-#include <unordered_map>
 #include <vector>
 
 #include "cleanpath/core/error.hpp"
@@ -64,32 +63,57 @@ void store_u32_le(std::string& s, std::uint32_t v) {
 }
 void store_f32_le(std::string& s, float v) { store_u32_le(s, std::bit_cast<std::uint32_t>(v)); }
 
-/// Welds vertices by exact bit equality (first appearance order).
+/// Welds vertices by exact bit equality (-0 == +0), numbering them in order of first appearance.
+/// Open addressing (linear probing) over indices into mesh.positions: no node per vertex.
 class Welder {
  public:
-  explicit Welder(std::size_t expected) { index_.reserve(expected); }
+  Welder(const fs::path& path, std::size_t expected) : path_(path) {
+    std::size_t cap = 1024;
+    while (cap < 2 * expected) cap *= 2;
+    slots_.assign(cap, kEmpty);
+  }
   std::uint32_t add(const Eigen::Vector3f& p, PointCloud& mesh) {
-    Key k;
-    for (int d = 0; d < 3; ++d) k[d] = std::bit_cast<std::uint32_t>(p[d] == 0.0f ? 0.0f : p[d]);
-    auto [it, inserted] = index_.try_emplace(k, static_cast<std::uint32_t>(mesh.positions.size()));
-    if (inserted) mesh.positions.push_back(p);
-    return it->second;
+    const Key k = key(p);
+    std::size_t i = hash(k) & (slots_.size() - 1);
+    while (slots_[i] != kEmpty) {
+      if (key(mesh.positions[slots_[i]]) == k) return slots_[i];
+      i = (i + 1) & (slots_.size() - 1);
+    }
+    if (mesh.positions.size() >= kEmpty) fail(path_, "too many distinct vertices for 32-bit face indices");
+    const auto id = static_cast<std::uint32_t>(mesh.positions.size());
+    slots_[i] = id;
+    mesh.positions.push_back(p);
+    if (2 * mesh.positions.size() > slots_.size()) grow(mesh);
+    return id;
   }
 
  private:
   using Key = std::array<std::uint32_t, 3>;
-  struct Hash {
-    std::size_t operator()(const Key& k) const {
-      std::uint64_t h = 0x9e3779b97f4a7c15ull;
-      for (auto v : k) {
-        h ^= v;
-        h *= 0xff51afd7ed558ccdull;
-        h ^= h >> 32;
-      }
-      return static_cast<std::size_t>(h);
+  static constexpr std::uint32_t kEmpty = 0xffffffffu;
+  static Key key(const Eigen::Vector3f& p) {
+    Key k;
+    for (int d = 0; d < 3; ++d) k[d] = std::bit_cast<std::uint32_t>(p[d] == 0.0f ? 0.0f : p[d]);
+    return k;
+  }
+  static std::size_t hash(const Key& k) {
+    std::uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (auto v : k) {
+      h ^= v;
+      h *= 0xff51afd7ed558ccdull;
+      h ^= h >> 32;
     }
-  };
-  std::unordered_map<Key, std::uint32_t, Hash> index_;
+    return static_cast<std::size_t>(h);
+  }
+  void grow(const PointCloud& mesh) {
+    slots_.assign(slots_.size() * 2, kEmpty);
+    for (std::uint32_t id = 0; id < mesh.positions.size(); ++id) {
+      std::size_t i = hash(key(mesh.positions[id])) & (slots_.size() - 1);
+      while (slots_[i] != kEmpty) i = (i + 1) & (slots_.size() - 1);
+      slots_[i] = id;
+    }
+  }
+  fs::path path_;
+  std::vector<std::uint32_t> slots_;
 };
 
 /// True when `bytes` after the 80-byte header contain bytes no text file has.
@@ -105,7 +129,7 @@ bool looks_binary(std::span<const char> bytes) {
 PointCloud read_stl_binary(const fs::path& path, std::span<const char> bytes, std::uint32_t n) {
   PointCloud mesh;
   mesh.faces.reserve(n);
-  Welder weld(static_cast<std::size_t>(n) / 2 + 16);  // closed meshes: ~n/2 vertices
+  Welder weld(path, static_cast<std::size_t>(n) / 2 + 16);  // closed meshes: ~n/2 vertices
   const auto* base = reinterpret_cast<const unsigned char*>(bytes.data());
   for (std::uint32_t t = 0; t < n; ++t) {
     const unsigned char* rec = base + 84 + 50 * static_cast<std::size_t>(t);
@@ -116,8 +140,6 @@ PointCloud read_stl_binary(const fs::path& path, std::span<const char> bytes, st
     }
     mesh.faces.push_back(tri);
   }
-  if (mesh.positions.size() > std::numeric_limits<std::uint32_t>::max())
-    fail(path, "too many distinct vertices for 32-bit face indices");
   return mesh;
 }
 
@@ -150,7 +172,7 @@ class Lexer {
 
 PointCloud read_stl_ascii(const fs::path& path, std::string_view text) {
   PointCloud mesh;
-  Welder weld(text.size() / 256);
+  Welder weld(path, text.size() / 256);
   Lexer lx(text);
   auto expect = [&](std::string_view tok, const char* want, const char* what) {
     if (tok.empty())

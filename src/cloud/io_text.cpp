@@ -46,6 +46,7 @@ namespace {
 
 constexpr std::size_t kChunkBytes = 256 * 1024;   // parse unit of the reader
 constexpr std::size_t kWriteChunk = 1 << 16;      // points formatted per task by the writer
+constexpr std::size_t kMaxHeaderLine = 1 << 20;   // longest line accepted up to the first point
 
 enum class Col : std::uint8_t { skip, x, y, z, r, g, b, i, nx, ny, nz };
 
@@ -291,6 +292,9 @@ PointCloud read_text(const fs::path& path, const TextReadOptions& options, ReadR
     const std::size_t next = nl == std::string_view::npos ? text.size() : nl + 1;
     const std::string_view line = text.substr(pos, le - pos);
     ++ln;
+    if (line.size() > kMaxHeaderLine)
+      fail(path, "line of " + std::to_string(line.size()) + " bytes before the first point; not a text point file?",
+           Location::line(ln));
     for (std::size_t k = 0; k < line.size(); ++k) {
       const unsigned char c = static_cast<unsigned char>(line[k]);
       if (c < 0x20 && !is_space(static_cast<char>(c)))

@@ -1,7 +1,9 @@
 // Area-uniform random sampling of a triangle mesh (turns STL / OBJ / PLY meshes into scans).
 //
-// Sample k picks triangle t with probability A_t / sum(A) (inverse CDF over the cumulative areas,
-// so zero-area triangles are never picked), then the point
+// Sample k picks triangle t with probability A_t / sum(A) (Walker/Vose alias table over the
+// triangles of positive area: O(1) per sample and two memory reads instead of a binary search that
+// misses the cache ~20 times on a million-face mesh; zero-area triangles are never picked), then
+// the point
 //   p = (1 - sqrt(u1)) a + sqrt(u1) (1 - u2) b + sqrt(u1) u2 c,   u1, u2 ~ U[0, 1)
 // which is uniform over the triangle (Osada et al. 2002, "Shape distributions", eq. 1). Normals are
 // the face normal (b - a) x (c - a), normalised (right-hand winding); colours and intensity are
@@ -52,6 +54,41 @@ double triangle_area(const PointCloud& m, const Triangle& f) {
   return std::isfinite(area) ? area : 0.0;
 }
 
+struct AliasEntry {
+  double prob;          ///< probability of keeping `self` in this slot
+  std::uint32_t self;   ///< face index
+  std::uint32_t alias;  ///< face taken otherwise
+};
+
+/// Vose's alias table over the faces `live` (all of positive area), weights area[face] / total.
+/// Built sequentially in a fixed order, so the table (and every sample) is the same on any machine
+/// thread count.
+std::vector<AliasEntry> build_alias(const std::vector<double>& area, const std::vector<std::uint32_t>& live,
+                                    double total) {
+  const std::size_t n = live.size();
+  std::vector<AliasEntry> table(n);
+  std::vector<double> scaled(n);
+  std::vector<std::uint32_t> small, large;  // slots below / at or above the mean weight
+  for (std::size_t k = 0; k < n; ++k) {
+    scaled[k] = area[live[k]] * static_cast<double>(n) / total;
+    (scaled[k] < 1.0 ? small : large).push_back(static_cast<std::uint32_t>(k));
+  }
+  while (!small.empty() && !large.empty()) {
+    const std::uint32_t s = small.back(), l = large.back();
+    small.pop_back();
+    table[s] = {scaled[s], live[s], live[l]};
+    scaled[l] = (scaled[l] + scaled[s]) - 1.0;
+    if (scaled[l] < 1.0) {
+      large.pop_back();
+      small.push_back(l);
+    }
+  }
+  // What remains has weight 1 up to rounding.
+  for (auto l : large) table[l] = {1.0, live[l], live[l]};
+  for (auto s : small) table[s] = {1.0, live[s], live[s]};
+  return table;
+}
+
 }  // namespace
 
 PointCloud sample_mesh(const PointCloud& mesh, const MeshSampleParams& params) {
@@ -65,15 +102,15 @@ PointCloud sample_mesh(const PointCloud& mesh, const MeshSampleParams& params) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, kGrain), [&](const auto& r) {
     for (std::size_t t = r.begin(); t < r.end(); ++t) area[t] = triangle_area(mesh, mesh.faces[t]);
   });
-  std::vector<double> cdf(nf);
   double total = 0.0;
-  std::size_t last_positive = 0;
-  for (std::size_t t = 0; t < nf; ++t) {  // sequential: the same sums for any thread count
+  std::vector<std::uint32_t> live;  // faces of positive area
+  live.reserve(nf);
+  for (std::size_t t = 0; t < nf; ++t) {  // sequential: the same sum for any thread count
     total += area[t];
-    cdf[t] = total;
-    if (area[t] > 0.0) last_positive = t;
+    if (area[t] > 0.0) live.push_back(static_cast<std::uint32_t>(t));
   }
   if (!(total > 0.0)) fail(fmt::format("mesh sampling: the mesh's {} faces have zero total area", nf));
+  const std::vector<AliasEntry> table = build_alias(area, live, total);
 
   const double density =
       params.density_per_mm2 > 0.0 ? params.density_per_mm2 : (params.points > 0 ? 0.0 : 1.0);
@@ -99,10 +136,10 @@ PointCloud sample_mesh(const PointCloud& mesh, const MeshSampleParams& params) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const auto& r) {
     for (std::size_t k = r.begin(); k < r.end(); ++k) {
       Stream rng{splitmix(key ^ splitmix(static_cast<std::uint64_t>(k)))};
-      const double pick = rng.uniform() * total;
-      std::size_t t = static_cast<std::size_t>(std::upper_bound(cdf.begin(), cdf.end(), pick) - cdf.begin());
-      if (t >= nf) t = last_positive;  // pick rounded up to the total
-      const Triangle& f = mesh.faces[t];
+      const std::size_t slot =
+          std::min(static_cast<std::size_t>(rng.uniform() * static_cast<double>(table.size())), table.size() - 1);
+      const AliasEntry& e = table[slot];
+      const Triangle& f = mesh.faces[rng.uniform() < e.prob ? e.self : e.alias];
       const double s = std::sqrt(rng.uniform());
       const double u2 = rng.uniform();
       const double w0 = 1.0 - s, w1 = s * (1.0 - u2), w2 = s * u2;

@@ -247,6 +247,12 @@ TEST(TextRead, ErrorsCarryTheExactLine) {
 
   e = read_error(dir, "bin.xyz", std::string("\x01\x02\x00\x7f garbage", 12));
   EXPECT_EQ(e.location().kind, Location::Kind::byte);
+
+  // One endless line: refused before tokenising it.
+  std::string endless;
+  while (endless.size() < (2u << 20)) endless += "1 ";
+  e = read_error(dir, "endless.xyz", "# c\n" + endless);
+  EXPECT_EQ(e.location().value, 2u);
 }
 
 TEST(TextRead, ErrorDeepInABigFileHasTheExactLine) {
