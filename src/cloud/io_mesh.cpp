@@ -276,7 +276,8 @@ PointCloud read_stl(const fs::path& path, ReadReport* report) {
     return mesh;
   }
   std::string_view text = file.view();
-  std::size_t k = 0;
+  const std::size_t bom = text.starts_with("\xEF\xBB\xBF") ? 3 : 0;  // UTF-8 byte-order mark
+  std::size_t k = bom;
   while (k < text.size() && is_space(text[k])) ++k;
   const bool solid = text.size() - k >= 5 && iequals(text.substr(k, 5), "solid");
   const bool binary_bytes = size > 80 && looks_binary(bytes.subspan(80));
@@ -285,12 +286,14 @@ PointCloud read_stl(const fs::path& path, ReadReport* report) {
       fail(path, "not an STL file: " + std::to_string(size) +
                      " bytes, too short for a binary STL (84-byte header) and not ASCII ('solid ...')",
            Location::byte(size));
+    if (!solid && !binary_bytes)
+      fail(path, "not an STL file: text that does not start with 'solid'", Location::byte(k));
     fail(path, "truncated or inconsistent binary STL: the header declares " + std::to_string(n) +
                    " triangles (" + std::to_string(expected) + " bytes) but the file has " +
                    std::to_string(size) + " bytes",
          Location::byte(80));
   }
-  PointCloud mesh = read_stl_ascii(path, text);
+  PointCloud mesh = read_stl_ascii(path, text.substr(bom));
   finish_mesh(path, mesh, report, "stl ascii", {"x", "y", "z"});
   return mesh;
 }
@@ -356,7 +359,7 @@ PointCloud read_obj(const fs::path& path, ReadReport* report) {
   std::size_t with_color = 0;
   std::vector<std::string_view> tok;
   std::vector<std::uint32_t> poly;
-  std::size_t pos = 0;
+  std::size_t pos = text.starts_with("\xEF\xBB\xBF") ? 3 : 0;  // UTF-8 BOM
   std::uint64_t ln = 0;
   while (pos < text.size()) {
     const std::size_t nl = text.find('\n', pos);

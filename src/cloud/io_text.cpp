@@ -19,6 +19,7 @@
 // multiple of kChunkBytes (a split that depends only on the bytes), chunks are parsed with
 // std::from_chars on oneTBB workers and concatenated in chunk order. The first bad line in file
 // order is reported with its exact 1-based line number.
+// A UTF-8 byte-order mark (spreadsheet CSV exports) is skipped.
 // Limits: no quoted fields, no decimal commas, no inline trailing comments.
 #include "cleanpath/cloud/io.hpp"
 
@@ -280,7 +281,7 @@ PointCloud read_text(const fs::path& path, const TextReadOptions& options, ReadR
   std::string ext = lower(path.extension().string());
 
   // ---- Prelude (sequential): comment header, header line, PTS count, first data line. -------
-  std::size_t pos = 0, data_start = text.size();
+  std::size_t pos = text.starts_with("\xEF\xBB\xBF") ? 3 : 0, data_start = text.size();  // UTF-8 BOM
   std::uint64_t ln = 0, first_data_line = 0, header_line = 0;
   std::vector<std::string_view> header, last_comment, first_fields;
   std::string_view first_line;

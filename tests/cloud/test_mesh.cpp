@@ -237,6 +237,10 @@ TEST(Stl, TruncatedAndBadFilesAreErrors) {
   e = error_of([&] { read_stl(dir / "huge.stl"); });
   EXPECT_NE(e.message().find("4294967295 triangles"), std::string::npos) << e.what();
 
+  test::write_bytes(dir / "text.stl", std::string(200, 'v'));
+  e = error_of([&] { read_stl(dir / "text.stl"); });
+  EXPECT_NE(e.message().find("does not start with 'solid'"), std::string::npos) << e.what();
+
   test::write_bytes(dir / "tiny.stl", "abc");
   e = error_of([&] { read_stl(dir / "tiny.stl"); });
   EXPECT_NE(e.message().find("not an STL"), std::string::npos) << e.what();

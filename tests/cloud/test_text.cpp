@@ -102,6 +102,13 @@ TEST(TextRead, HeaderLineNamesTheColumns) {
   EXPECT_EQ(n.normals[0], Eigen::Vector3f(0, 0, 1));
 }
 
+TEST(TextRead, ByteOrderMarkOfSpreadsheetExportsIsSkipped) {
+  test::TempDir dir;
+  const PointCloud c = read_str(dir, "excel.csv", "\xEF\xBB\xBFX;Y;Z\r\n1;2;3\r\n");
+  ASSERT_EQ(c.size(), 1u);
+  expect_point(c, 0, 1, 2, 3);
+}
+
 TEST(TextRead, CommentHeaderOfOtherToolsIsUsed) {
   test::TempDir dir;
   // CloudCompare writes "//X,Y,Z,R,G,B"; 6 columns would default to x y z r g b anyway, so
