@@ -22,6 +22,7 @@
 // float whose bits are 0x00RRGGBB (alpha 0, so never a NaN pattern), WIDTH = points, HEIGHT 1. ASCII
 // floats are the shortest text that reads back to the same float; in ascii, rgb is declared TYPE U
 // and written as the packed integer, as PCL 1.13 does (PCL reads an F rgb token as a float value).
+#include <sys/mman.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -30,6 +31,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -86,6 +88,38 @@ struct Plan {
   int intensity = -1;
   bool normals() const { return nx >= 0; }
 };
+
+// ---- memory ------------------------------------------------------------------------------------
+// First-touch page faults of fresh 4 KiB pages cost more than decoding itself (measured: writing a
+// fresh 240 MB array took 0.7 s CPU with 4 KiB pages, 0.05 s with 2 MiB pages). So large output
+// buffers are advised to transparent huge pages before they are first written. A hint only: where
+// the kernel does not support it nothing changes.
+void advise_huge_pages(const void* p, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  if (bytes < 4 * kHuge) return;
+  const std::uintptr_t a = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t b = (a + kHuge - 1) & ~(kHuge - 1), e = (a + bytes) & ~(kHuge - 1);
+  if (e > b) ::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+}
+
+/// v.resize(n), with the new storage advised to huge pages before it is touched.
+template <typename T>
+void resize_fresh(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  advise_huge_pages(v.data(), n * sizeof(T));
+  v.resize(n);
+}
+
+/// Map the page tables of a region of a mapped file in one call instead of one fault per page.
+void prefault(const void* p, std::size_t bytes) {
+#ifdef MADV_POPULATE_READ
+  const std::uintptr_t a = reinterpret_cast<std::uintptr_t>(p) & ~std::uintptr_t{4095};
+  ::madvise(reinterpret_cast<void*>(a), bytes + (reinterpret_cast<std::uintptr_t>(p) - a), MADV_POPULATE_READ);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
 
 std::string_view trim(std::string_view s) {
   const auto ws = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; };
@@ -419,10 +453,10 @@ PointCloud decode_columns(const Column& cx, const Column& cy, const Column& cz, 
   dropped = points - total;
 
   PointCloud cloud;
-  cloud.positions.resize(total);
-  if (normals) cloud.normals.resize(total);
-  if (color) cloud.colors.resize(total);
-  if (intensity) cloud.intensity.resize(total);
+  resize_fresh(cloud.positions, total);
+  if (normals) resize_fresh(cloud.normals, total);
+  if (color) resize_fresh(cloud.colors, total);
+  if (intensity) resize_fresh(cloud.intensity, total);
   tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
     const std::size_t b = c * kGrain, e = std::min(points, b + kGrain);
     std::size_t o = kept[c];
@@ -481,8 +515,9 @@ PointCloud read_binary(const fs::path& path, const MappedFile& file, const Heade
                            h.points, h.record, need_text, avail, whole),
          Location::byte(h.data_start + whole * h.record));
   }
-  return decode_layout(h, p, reinterpret_cast<const std::uint8_t*>(file.view().data()) + h.data_start, false,
-                       false, dropped);
+  const std::uint8_t* data = reinterpret_cast<const std::uint8_t*>(file.view().data()) + h.data_start;
+  prefault(data, h.points * h.record);
+  return decode_layout(h, p, data, false, false, dropped);
 }
 
 PointCloud read_compressed(const fs::path& path, const MappedFile& file, const Header& h, const Plan& p,
@@ -514,15 +549,15 @@ PointCloud read_compressed(const fs::path& path, const MappedFile& file, const H
     fail(path, fmt::format("uncompressed size {} is impossible from {} compressed bytes (LZF expands at most {}x)",
                            uncompressed, compressed, lzf::max_expansion),
          Location::byte(h.data_start + 4));
-  std::vector<std::uint8_t> buf(uncompressed);
-  const lzf::DecodeResult r =
-      lzf::decompress({bytes + h.data_start + 8, compressed}, {buf.data(), buf.size()});
+  const std::unique_ptr<std::uint8_t[]> buf(new std::uint8_t[uncompressed]);  // not zeroed: LZF fills it
+  advise_huge_pages(buf.get(), uncompressed);
+  const lzf::DecodeResult r = lzf::decompress({bytes + h.data_start + 8, compressed}, {buf.get(), uncompressed});
   if (!r.ok)
     fail(path, fmt::format("corrupt LZF data: {}", r.what), Location::byte(h.data_start + 8 + r.error_at));
   if (r.written != uncompressed)
     fail(path, fmt::format("LZF data decodes to {} bytes but the header says {}", r.written, uncompressed),
          Location::byte(h.data_start + 8 + compressed));
-  return decode_layout(h, p, buf.data(), true, pad_in_soa, dropped);
+  return decode_layout(h, p, buf.get(), true, pad_in_soa, dropped);
 }
 
 // ---- ascii decoding ----------------------------------------------------------------------------
@@ -734,7 +769,8 @@ void write_compressed_body(const fs::path& path, AtomicFile& out, const PointClo
   const std::uint64_t total = std::uint64_t{n} * 4 * fields.size();
   if (total > std::numeric_limits<std::uint32_t>::max())
     fail(path, fmt::format("{} points are too many for PCD binary_compressed (its sizes are 32-bit); use binary", n));
-  std::vector<std::uint32_t> soa(n * fields.size());
+  std::vector<std::uint32_t> soa;
+  resize_fresh(soa, n * fields.size());
   const std::size_t chunks = chunk_count(n, kGrain);
   tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t ch) {
     const std::size_t b = ch * kGrain, e = std::min(n, b + kGrain);
@@ -743,13 +779,18 @@ void write_compressed_body(const fs::path& path, AtomicFile& out, const PointClo
       for (std::size_t i = b; i < e; ++i) block[i] = field_bits(c, fields[k].source, i);
     }
   });
-  const std::vector<std::uint8_t> packed =
-      lzf::compress_chunked({reinterpret_cast<const std::uint8_t*>(soa.data()), soa.size() * 4});
-  if (packed.size() > std::numeric_limits<std::uint32_t>::max())
+  const std::span<const std::uint8_t> raw(reinterpret_cast<const std::uint8_t*>(soa.data()), soa.size() * 4);
+  const std::size_t room = lzf::chunks_bound(raw.size());
+  const std::unique_ptr<std::uint8_t[]> scratch(new std::uint8_t[room]);
+  advise_huge_pages(scratch.get(), room);
+  const std::vector<std::span<const std::uint8_t>> packed = lzf::compress_chunks(raw, {scratch.get(), room});
+  std::uint64_t packed_size = 0;
+  for (const auto& part : packed) packed_size += part.size();
+  if (packed_size > std::numeric_limits<std::uint32_t>::max())
     fail(path, "compressed data exceeds 4 GiB, too large for PCD binary_compressed; use binary");
-  const std::uint32_t sizes[2] = {static_cast<std::uint32_t>(packed.size()), static_cast<std::uint32_t>(total)};
+  const std::uint32_t sizes[2] = {static_cast<std::uint32_t>(packed_size), static_cast<std::uint32_t>(total)};
   out.write(sizes, sizeof sizes);
-  out.write(packed.data(), packed.size());
+  for (const auto& part : packed) out.write(part.data(), part.size());
 }
 
 }  // namespace

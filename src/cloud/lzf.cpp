@@ -18,6 +18,7 @@ constexpr std::size_t kMaxMatch = 264;     // L = 7 + 255, plus 2
 constexpr std::size_t kMaxDistance = 8192; // 13 bits, plus 1
 constexpr int kHashBits = 14;
 constexpr std::size_t kChunk = std::size_t{1} << 20;
+constexpr std::size_t kMaxSkip = 16;
 
 inline std::uint32_t load3(const std::uint8_t* p) {
   return std::uint32_t{p[0]} | (std::uint32_t{p[1]} << 8) | (std::uint32_t{p[2]} << 16);
@@ -66,6 +67,7 @@ std::size_t compress(std::span<const std::uint8_t> in, std::span<std::uint8_t> o
     }
   };
 
+  std::size_t misses = 0;  // positions tried since the last match
   while (i + kMinMatch <= n) {
     const std::uint32_t v = load3(src + i);
     const std::uint32_t h = hash3(v);
@@ -95,10 +97,15 @@ std::size_t compress(std::span<const std::uint8_t> in, std::span<std::uint8_t> o
         i += len;
         ctrl = op++;
         lit = 0;
+        misses = 0;
         continue;
       }
     }
-    emit_literal(src[i++]);
+    // No match here: copy a literal, and after a long miss streak skip hashing a few positions
+    // (step 1 for the first 32 misses, growing to at most kMaxSkip).
+    const std::size_t step = std::min(kMaxSkip, 1 + (misses++ >> 5));
+    const std::size_t stop = std::min(n, i + step);
+    while (i < stop) emit_literal(src[i++]);
   }
   while (i < n) emit_literal(src[i++]);
   if (lit > 0)
@@ -108,24 +115,29 @@ std::size_t compress(std::span<const std::uint8_t> in, std::span<std::uint8_t> o
   return static_cast<std::size_t>(op - out.data());
 }
 
-std::vector<std::uint8_t> compress_chunked(std::span<const std::uint8_t> in) {
+std::size_t chunks_bound(std::size_t n) {
+  if (n == 0) return 0;
+  const std::size_t full = (n - 1) / kChunk;  // chunks before the last
+  return full * compress_bound(kChunk) + compress_bound(n - full * kChunk);
+}
+
+std::vector<std::span<const std::uint8_t>> compress_chunks(std::span<const std::uint8_t> in,
+                                                           std::span<std::uint8_t> scratch) {
   const std::size_t chunks = chunk_count(in.size(), kChunk);
-  std::vector<std::vector<std::uint8_t>> parts(chunks);
+  std::vector<std::span<const std::uint8_t>> parts(chunks);
   tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
     const std::size_t b = c * kChunk;
     const std::size_t e = std::min(in.size(), b + kChunk);
-    std::vector<std::uint8_t>& part = parts[c];
-    part.resize(compress_bound(e - b));
-    part.resize(compress(in.subspan(b, e - b), part));
+    const std::span<std::uint8_t> room = scratch.subspan(c * compress_bound(kChunk), compress_bound(e - b));
+    parts[c] = room.first(compress(in.subspan(b, e - b), room));
   });
-  std::size_t total = 0;
-  for (const auto& p : parts) total += p.size();
-  std::vector<std::uint8_t> out(total);
-  std::size_t at = 0;
-  for (const auto& p : parts) {
-    if (!p.empty()) std::memcpy(out.data() + at, p.data(), p.size());
-    at += p.size();
-  }
+  return parts;
+}
+
+std::vector<std::uint8_t> compress_chunked(std::span<const std::uint8_t> in) {
+  std::vector<std::uint8_t> scratch(chunks_bound(in.size()));
+  std::vector<std::uint8_t> out;
+  for (const auto& p : compress_chunks(in, scratch)) out.insert(out.end(), p.begin(), p.end());
   return out;
 }
 

@@ -8,9 +8,12 @@
 // So matches are 3..264 bytes long and reach back 1..8192 bytes; the stream carries no length or
 // checksum (the PCD header stores both sizes).
 //
-// compress() is deterministic. compress_chunked() compresses fixed 1 MiB chunks independently (in
-// parallel) and concatenates them: still one valid LZF stream (no reference crosses a chunk start),
-// byte-identical for any thread count. decompress() is strict: it never reads or writes outside the
+// compress() is deterministic. compress_chunks() compresses fixed 1 MiB chunks independently (in
+// parallel); their concatenation is still one valid LZF stream (no reference crosses a chunk
+// start), byte-identical for any thread count. On data without matches the compressor hashes
+// fewer positions the longer it finds nothing (it still finds every run after a miss streak ends
+// with a match; only compression of mixed data is slightly worse), which keeps incompressible
+// blocks fast. decompress() is strict: it never reads or writes outside the
 // given spans and reports the first bad item instead.
 
 #include <cstddef>
@@ -31,7 +34,14 @@ constexpr std::size_t max_expansion = 88;
 /// number of bytes written.
 std::size_t compress(std::span<const std::uint8_t> in, std::span<std::uint8_t> out);
 
-/// Fixed-chunk parallel compression (chunk = 1 MiB), same bytes for any thread count.
+/// Scratch bytes compress_chunks() needs for `n` input bytes.
+std::size_t chunks_bound(std::size_t n);
+/// Fixed-chunk parallel compression (chunk = 1 MiB) into `scratch` (at least chunks_bound(n)
+/// bytes), same bytes for any thread count. Returns the compressed parts (views into scratch), in
+/// order; concatenated they are one LZF stream.
+std::vector<std::span<const std::uint8_t>> compress_chunks(std::span<const std::uint8_t> in,
+                                                           std::span<std::uint8_t> scratch);
+/// compress_chunks() concatenated.
 std::vector<std::uint8_t> compress_chunked(std::span<const std::uint8_t> in);
 
 struct DecodeResult {
