@@ -38,7 +38,7 @@ PointCloud shell(std::size_t n) {
   return c;
 }
 
-std::size_t file_size(const fs::path& p) { return static_cast<std::size_t>(fs::file_size(p)); }
+std::size_t bytes_of(const fs::path& p) { return static_cast<std::size_t>(fs::file_size(p)); }
 
 void register_file(const fs::path& file) {
   const std::string name = file.filename().string();
@@ -51,7 +51,7 @@ void register_file(const fs::path& file) {
       pts = c.size();
       benchmark::DoNotOptimize(c.positions.data());
     }
-    st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * file_size(file)));
+    st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * bytes_of(file)));
     st.counters["points"] = static_cast<double>(pts);
   })->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -61,7 +61,7 @@ void register_file(const fs::path& file) {
   const fs::path out = tmp_dir() / ("out-" + name);
   benchmark::RegisterBenchmark(("write/" + name).c_str(), [cloud, out](benchmark::State& st) {
     for (auto _ : st) write_cloud(out, *cloud);
-    st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * file_size(out)));
+    st.SetBytesProcessed(static_cast<int64_t>(st.iterations() * bytes_of(out)));
   })->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 
