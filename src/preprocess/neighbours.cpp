@@ -25,9 +25,13 @@ constexpr double kTargetPerCell = 8.0;
 /// Largest block half-width (in cells) a batch kNN query tries before the k-d tree.
 constexpr std::int64_t kMaxRing = 4;
 
-inline bool nb_less(const Neighbour& a, const Neighbour& b) {
-  return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
-}
+/// The engine's order: by squared distance, ties by index. A functor, so sorts inline it.
+struct NbLess {
+  bool operator()(const Neighbour& a, const Neighbour& b) const {
+    return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+  }
+};
+constexpr NbLess nb_less{};
 
 /// The distance formula of the whole engine (and of the tests' brute force).
 inline double dist2(double ax, double ay, double az, double bx, double by, double bz) {
@@ -105,7 +109,7 @@ class ExactRadiusSet {
 
 /// Per-task scratch buffers of the batch queries.
 struct Scratch {
-  std::vector<double> x, y, z;
+  std::vector<double> x, y, z, d2, dbuf;
   std::vector<std::uint32_t> id;
   std::vector<Neighbour> buf;
   std::vector<std::uint32_t> pending, failed;
@@ -274,16 +278,18 @@ struct NeighbourIndex::Impl {
                      Scratch& s) const {
     const std::size_t m = s.x.size();
     if (s.buf.size() < m) s.buf.resize(m);
+    if (s.d2.size() < m) s.d2.resize(m);
     Neighbour* buf = s.buf.data();
-    std::size_t cnt = 0;
     const double* x = s.x.data();
     const double* y = s.y.data();
     const double* z = s.z.data();
+    double* d2s = s.d2.data();
     const std::uint32_t* id = s.id.data();
+    for (std::size_t j = 0; j < m; ++j) d2s[j] = dist2(x[j], y[j], z[j], qx, qy, qz);  // vectorised
+    std::size_t cnt = 0;
     for (std::size_t j = 0; j < m; ++j) {
-      const double d2 = dist2(x[j], y[j], z[j], qx, qy, qz);
-      buf[cnt] = {id[j], d2};
-      cnt += (d2 <= t2) & (id[j] != self);
+      buf[cnt] = {id[j], d2s[j]};
+      cnt += (d2s[j] <= t2) & (id[j] != self);
     }
     if (cnt > k) {
       std::nth_element(buf, buf + k, buf + cnt, nb_less);
@@ -293,7 +299,34 @@ struct NeighbourIndex::Impl {
     return cnt;
   }
 
-  void batch_knn(std::size_t k, const Visitor& visit, Progress* progress) const {
+  /// As select(), distances only: s.dbuf[0, result) = the min(k, found) smallest dist2, ascending.
+  std::size_t select_dist(double qx, double qy, double qz, std::uint32_t self, std::size_t k, double t2,
+                          Scratch& s) const {
+    const std::size_t m = s.x.size();
+    if (s.dbuf.size() < m) s.dbuf.resize(m);
+    double* buf = s.dbuf.data();
+    const double* x = s.x.data();
+    const double* y = s.y.data();
+    const double* z = s.z.data();
+    const std::uint32_t* id = s.id.data();
+    std::size_t cnt = 0;
+    for (std::size_t j = 0; j < m; ++j) {
+      const double d2 = dist2(x[j], y[j], z[j], qx, qy, qz);
+      buf[cnt] = d2;
+      cnt += (d2 <= t2) & (id[j] != self);
+    }
+    if (cnt > k) {
+      std::nth_element(buf, buf + k, buf + cnt);
+      cnt = k;
+    }
+    std::sort(buf, buf + cnt);
+    return cnt;
+  }
+
+  /// Batch kNN; DistOnly: the visitor gets the ascending dist2 values only (no indices).
+  template <bool DistOnly, class V>
+  void batch_knn_impl(std::size_t k, const V& visit, Progress* progress) const {
+
     if (n == 0) return;
     k = std::min(k, n - 1);
     const std::size_t max_candidates = 64 * (k + 1) + 4096;
@@ -319,7 +352,13 @@ struct NeighbourIndex::Impl {
               const double q[3] = {pos[3 * std::size_t{t}], pos[3 * std::size_t{t} + 1],
                                    pos[3 * std::size_t{t} + 2]};
               tree_knn(q, k, idx[t], s.tree_out);
-              visit(idx[t], std::span<const Neighbour>(s.tree_out));
+              if constexpr (DistOnly) {
+                s.dbuf.resize(std::max(s.dbuf.size(), s.tree_out.size()));
+                for (std::size_t j = 0; j < s.tree_out.size(); ++j) s.dbuf[j] = s.tree_out[j].dist2;
+                visit(idx[t], std::span<const double>(s.dbuf.data(), s.tree_out.size()));
+              } else {
+                visit(idx[t], std::span<const Neighbour>(s.tree_out));
+              }
             }
             break;
           }
@@ -331,24 +370,32 @@ struct NeighbourIndex::Impl {
                          qz = pos[3 * std::size_t{t} + 2];
             // Triangle inequality: the previous accepted query's k neighbours and itself lie
             // within prev_r + |q - prev| of q, so at least k other points pass this filter.
-            double t2 = kInf;
+            // And an accepted answer lies strictly inside the block: nothing beyond `bound` counts.
+            const double bound = inside_bound(qx, qy, qz, cx, cy, cz, w);
+            double t2 = bound == kInf ? kInf : slack(bound * bound);
             if (have_prev) {
               const double r = prev_r + std::sqrt(dist2(qx, qy, qz, px, py, pz));
-              t2 = slack(r * r);
+              t2 = std::min(t2, slack(r * r));
             }
-            std::size_t got = select(qx, qy, qz, idx[t], k, t2, s);
-            if (got < k && t2 < kInf) got = select(qx, qy, qz, idx[t], k, kInf, s);
-            const double bound = inside_bound(qx, qy, qz, cx, cy, cz, w);
-            const bool ok = got == k && (bound == kInf || (k == 0 || std::sqrt(s.buf[k - 1].dist2) < bound - eps));
+            auto pick = [&](double tt) {
+              if constexpr (DistOnly) return select_dist(qx, qy, qz, idx[t], k, tt, s);
+              else return select(qx, qy, qz, idx[t], k, tt, s);
+            };
+            std::size_t got = pick(t2);
+            if (got < k && have_prev)  // cannot happen by the triangle inequality; cheap insurance
+              got = pick(bound == kInf ? kInf : slack(bound * bound));
+            const double kth = k == 0 ? 0.0 : DistOnly ? s.dbuf[k - 1] : s.buf[k - 1].dist2;
+            const bool ok = got == k && (bound == kInf || std::sqrt(kth) < bound - eps);
             if (!ok) {
               s.failed.push_back(t);
               continue;
             }
-            visit(idx[t], std::span<const Neighbour>(s.buf.data(), k));
+            if constexpr (DistOnly) visit(idx[t], std::span<const double>(s.dbuf.data(), k));
+            else visit(idx[t], std::span<const Neighbour>(s.buf.data(), k));
             if (k > 0) {
               have_prev = true;
               px = qx, py = qy, pz = qz;
-              prev_r = std::sqrt(s.buf[k - 1].dist2);
+              prev_r = std::sqrt(kth);
             }
           }
           s.pending.swap(s.failed);
@@ -357,6 +404,10 @@ struct NeighbourIndex::Impl {
         if (progress) progress->add(start[ci + 1] - start[ci]);
       }
     });
+  }
+
+  void batch_knn(std::size_t k, const Visitor& visit, Progress* progress) const {
+    batch_knn_impl<false>(k, visit, progress);
   }
 
   void batch_radius(double r, const Visitor& visit, Progress* progress) const {
@@ -476,6 +527,11 @@ void NeighbourIndex::for_each_knn(std::size_t k, const Visitor& visit, Progress*
 
 void NeighbourIndex::for_each_radius(double r, const Visitor& visit, Progress* progress) const {
   impl_->batch_radius(r, visit, progress);
+}
+
+void NeighbourIndex::for_each_knn_distances(std::size_t k, const DistanceVisitor& visit,
+                                            Progress* progress) const {
+  impl_->batch_knn_impl<true>(k, visit, progress);
 }
 
 KnnTable NeighbourIndex::knn_all(std::size_t k, Progress* progress) const {

@@ -32,9 +32,9 @@ OutlierStats outlier_statistics(const PointCloud& cloud, const NeighbourIndex& i
   st.mean_distance.resize(n);
   Progress progress("outlier removal", n);
   // Eqs. 1-2: d̄_i = (1/k) Σ_j d_ij, summed nearest first (the order is fixed, so is the result).
-  index.for_each_knn(k, [&](std::size_t i, std::span<const Neighbour> nb) {
+  index.for_each_knn_distances(k, [&](std::size_t i, std::span<const double> nb) {
     double sum = 0;
-    for (const Neighbour& m : nb) sum += std::sqrt(m.dist2);
+    for (double d2 : nb) sum += std::sqrt(d2);
     st.mean_distance[i] = sum / static_cast<double>(k);
   }, &progress);
   // Eq. 3 (μ) and eq. 4 (σ, sample standard deviation), summed in index order.

@@ -82,6 +82,11 @@ class NeighbourIndex {
   /// For every indexed point, its min(k, size()-1) nearest other points. Progress (if given)
   /// advances by one per point.
   void for_each_knn(std::size_t k, const Visitor& visit, Progress* progress = nullptr) const;
+  /// Called with the squared distances (mm², ascending) of a point's k nearest other points.
+  using DistanceVisitor = std::function<void(std::size_t i, std::span<const double> dist2)>;
+  /// for_each_knn without the indices (cheaper: no tie-breaking needed; the distances are the
+  /// same exact values). Used by outlier removal.
+  void for_each_knn_distances(std::size_t k, const DistanceVisitor& visit, Progress* progress = nullptr) const;
   /// For every indexed point, the other points within distance r (sorted).
   void for_each_radius(double r, const Visitor& visit, Progress* progress = nullptr) const;
   /// for_each_knn into a flat table (k = min(k, size()-1)).
