@@ -581,6 +581,14 @@ void check_real_mesh(const fs::path& path, double min_m2, double max_m2) {
   for (std::size_t i = 0; i < s.size(); i += s.size() / 25) EXPECT_TRUE(on_mesh(mesh, s.positions[i], 1e-3)) << i;
   std::printf("%s: %zu faces, area %.4f m^2, %zu samples at 0.02 per mm^2\n", path.filename().c_str(),
               mesh.faces.size(), area * 1e-6, s.size());
+
+  // The same through the CLI, as a user would: --units m --sample-density, on two threads.
+  test::TempDir out;
+  const auto r = test::run_cli({"--threads", "2", "convert", path.string(), (out / "s.xyz").string(), "--units",
+                                "m", "--sample-density", "0.02"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PointCloud cli = read_text(out / "s.xyz");
+  EXPECT_EQ(cli.positions, s.positions);  // same seed, same points, whatever the thread count
 }
 }  // namespace
 
