@@ -58,39 +58,43 @@ int run_segment(const SegmentArgs& a) {
   const std::string json = frame_to_json(frame);
   write_slices_ply(dir / "slices.ply", part, slices);
   write_file_atomic(dir / "slices.csv", csv);
-  write_file_atomic(dir / "unfolded.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  write_file_atomic(dir / "unfolded.png",
+                    std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
   write_file_atomic(dir / "align.json", json);
   const auto t3 = Clock::now();
 
   auto sec = [](auto d) { return std::chrono::duration<double>(d).count(); };
   std::string s;
-  s += fmt::format("{:<10} {} points, frame '{}' ({:.3f} s)\n", "aligned", part.size(), frame.method, sec(t1 - t0));
+  s += fmt::format("{:<10} {} points, frame '{}' ({:.3f} s)\n", "aligned", part.size(), frame.method,
+                   sec(t1 - t0));
   s += fmt::format("{:<10} {} layers ({}), {} slices ({:.3f} s)\n", "segmented", slices.layers.size(),
                    layering_name(job.segment.layering), slices.slices.size(), sec(t2 - t1));
   for (const Layer& L : slices.layers)
-    s += fmt::format("  layer {:>3}  z {:8.1f} .. {:8.1f} mm  slant {:6.1f} mm  W {:7.1f} mm  {:>3} sectors\n", L.index,
-                     L.z_min, L.z_max, L.slant_mm, L.circumference_mm, L.sectors);
+    s +=
+        fmt::format("  layer {:>3}  z {:8.1f} .. {:8.1f} mm  slant {:6.1f} mm  W {:7.1f} mm  {:>3} sectors\n",
+                    L.index, L.z_min, L.z_max, L.slant_mm, L.circumference_mm, L.sectors);
   for (const std::string& note : slices.merged_notes) s += "  note: " + note + "\n";
-  s += fmt::format("{:<10} {}/slices.ply, slices.csv, unfolded.png, align.json ({:.3f} s)\n", "wrote", a.outdir,
-                   sec(t3 - t2));
+  s += fmt::format("{:<10} {}/slices.ply, slices.csv, unfolded.png, align.json ({:.3f} s)\n", "wrote",
+                   a.outdir, sec(t3 - t2));
   out(s);
   return kExitOk;
 }
 
-const Register reg{{"segment",
-                    "Align a scan and cut it into slices (paper 2.2): slices.ply, slices.csv, unfolded.png, align.json",
-                    [](CLI::App& app) {
-                      auto a = std::make_shared<SegmentArgs>();
-                      app.add_option("IN", a->input, "Scan file (ply, pcd, xyz/csv/pts, stl, obj), preprocessed")
-                          ->required();
-                      app.add_option("OUTDIR", a->outdir, "Folder for slices.ply, slices.csv, unfolded.png, align.json")
-                          ->required();
-                      add_job_options(app, a->job);
-                      app.add_flag("--assume-aligned", a->assume_aligned,
-                                   "The scan is already in the part frame (+z the axis, base at z = 0): skip alignment");
-                      add_read_options(app, a->read);
-                      return RunFn([a] { return run_segment(*a); });
-                    }}};
+const Register reg{
+    {"segment",
+     "Align a scan and cut it into slices (paper 2.2): slices.ply, slices.csv, unfolded.png, align.json",
+     [](CLI::App& app) {
+       auto a = std::make_shared<SegmentArgs>();
+       app.add_option("IN", a->input, "Scan file (ply, pcd, xyz/csv/pts, stl, obj), preprocessed")
+           ->required();
+       app.add_option("OUTDIR", a->outdir, "Folder for slices.ply, slices.csv, unfolded.png, align.json")
+           ->required();
+       add_job_options(app, a->job);
+       app.add_flag("--assume-aligned", a->assume_aligned,
+                    "The scan is already in the part frame (+z the axis, base at z = 0): skip alignment");
+       add_read_options(app, a->read);
+       return RunFn([a] { return run_segment(*a); });
+     }}};
 
 }  // namespace
 }  // namespace cleanpath::cli

@@ -37,9 +37,10 @@ double lerp_at(const std::vector<double>& x, const std::vector<double>& y, doubl
 
 void check_layer_count(double count, double length_mm, const SegmentParams& p, const char* what) {
   if (count > kMaxLayers)
-    fail(fmt::format("segment.h_mm = {} gives {:.0f} layers over the part's {:.1f} mm {} (at most {}); "
-                     "raise segment.h_mm",
-                     p.h_mm, count, length_mm, what, kMaxLayers));
+    fail(
+        fmt::format("segment.h_mm = {} gives {:.0f} layers over the part's {:.1f} mm {} (at most {}); "
+                    "raise segment.h_mm",
+                    p.h_mm, count, length_mm, what, kMaxLayers));
 }
 
 }  // namespace
@@ -91,7 +92,8 @@ double profile_bin_mm(const SegmentParams& params, std::size_t n, double height_
 
 Profile measure_profile(const PointCloud& cloud, double bin_mm) {
   if (cloud.empty()) fail("segment: the cloud has no points");
-  if (!(bin_mm > 0) || !std::isfinite(bin_mm)) fail(fmt::format("segment: profile bin {} mm is not positive", bin_mm));
+  if (!(bin_mm > 0) || !std::isfinite(bin_mm))
+    fail(fmt::format("segment: profile bin {} mm is not positive", bin_mm));
   double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
   for (const auto& p : cloud.positions) {
     zmin = std::min(zmin, double(p.z()));
@@ -187,7 +189,7 @@ std::vector<Layer> paper_layers(const Profile& prof, const SegmentParams& params
   for (int k = 0; k < count; ++k) {
     Layer& L = layers[static_cast<std::size_t>(k)];
     L.index = k;
-    L.z_min = prof.z_min() + k * dh;                                     // Z_k
+    L.z_min = prof.z_min() + k * dh;                                        // Z_k
     L.z_max = k + 1 == count ? prof.z_max() : prof.z_min() + (k + 1) * dh;  // Z_{k+1}
     L.slant_mm = prof.arc_at(L.z_max) - prof.arc_at(L.z_min);
   }
@@ -217,7 +219,10 @@ int layer_of(const std::vector<Layer>& layers, double z) {
   int lo = 0, hi = static_cast<int>(layers.size()) - 1;
   while (lo < hi) {
     const int mid = (lo + hi + 1) / 2;
-    if (layers[static_cast<std::size_t>(mid)].z_min <= z) lo = mid; else hi = mid - 1;
+    if (layers[static_cast<std::size_t>(mid)].z_min <= z)
+      lo = mid;
+    else
+      hi = mid - 1;
   }
   return lo;
 }

@@ -50,8 +50,8 @@ Grid make_grid(double xmin, double xmax, double ymin, double ymax, double pixel_
     const double extent = std::max(xmax - xmin, ymax - ymin);
     g.px = std::max(g.px * 1.01, extent / double(kMaxImageSide - 2 * (kMaxClosingPx + 2) - 4));
   }
-  fail(fmt::format("segment: a layer {:.1f} mm wide does not fit a {} pixel image", std::max(xmax - xmin, ymax - ymin),
-                   kMaxImageSide));
+  fail(fmt::format("segment: a layer {:.1f} mm wide does not fit a {} pixel image",
+                   std::max(xmax - xmin, ymax - ymin), kMaxImageSide));
 }
 
 }  // namespace
@@ -99,7 +99,8 @@ RingLabels project_ring(const PointCloud& cloud, std::span<const std::uint32_t> 
   }
   // 3. Close small gaps (a square kernel: separable, and extensive like any closing).
   cv::Mat closed;
-  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * g.closing + 1, 2 * g.closing + 1));
+  const cv::Mat kernel =
+      cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * g.closing + 1, 2 * g.closing + 1));
   cv::morphologyEx(image, closed, cv::MORPH_CLOSE, kernel);
   image.release();
 
@@ -136,8 +137,9 @@ RingLabels project_ring(const PointCloud& cloud, std::span<const std::uint32_t> 
   // 5. n = ceil(W / w) sectors.
   const double nd = std::max(1.0, std::ceil(out.ring.circumference_mm / sector_width_mm - 1e-9));
   if (nd > kMaxSectors)
-    fail(fmt::format("segment.w_mm = {} gives {:.0f} sectors on a {:.1f} mm ring (at most {}); raise segment.w_mm",
-                     sector_width_mm, nd, out.ring.circumference_mm, kMaxSectors));
+    fail(fmt::format(
+        "segment.w_mm = {} gives {:.0f} sectors on a {:.1f} mm ring (at most {}); raise segment.w_mm",
+        sector_width_mm, nd, out.ring.circumference_mm, kMaxSectors));
   const int n = static_cast<int>(nd);
   out.sectors = n;
   if (!label_points) return out;

@@ -31,14 +31,14 @@ struct LayerWork {
   std::vector<int> sector;            // per point of `points`
   RingMeasure ring;
   int n = 0;
-  std::vector<Group> groups;          // ordered by start (cyclic order)
-  std::vector<int> sector_group;      // per sector: index into groups, -1 = not covered
+  std::vector<Group> groups;      // ordered by start (cyclic order)
+  std::vector<int> sector_group;  // per sector: index into groups, -1 = not covered
 };
 
 int cyclic_gap(int from_end, int to_start, int n) { return ((to_start - from_end) % n + n) % n; }
 
-// Merges groups below min_points with an adjacent group (fewer points first, then the smaller
-// angular gap, then the preceding one) until all are large enough or one is left.
+// Merges groups below min_points with an adjacent group (the smaller angular gap first, then
+// fewer points, then the preceding one) until all are large enough or one is left.
 void merge_in_layer(LayerWork& L, int layer, int min_points, std::vector<std::string>& notes) {
   const int n = L.n;
   auto name = [](const Group& g, int nn) {
@@ -57,11 +57,13 @@ void merge_in_layer(LayerWork& L, int layer, int min_points, std::vector<std::st
     const Group& g = L.groups[gi];
     const int gap_next = cyclic_gap(g.start + g.len, L.groups[next].start, n);
     const int gap_prev = cyclic_gap(L.groups[prev].start + L.groups[prev].len, g.start, n);
+    // The truly adjacent neighbour first (smaller gap of empty sectors), then the one with fewer
+    // points, then the preceding one.
     bool use_next;
-    if (L.groups[next].count != L.groups[prev].count && prev != next)
-      use_next = L.groups[next].count < L.groups[prev].count;
-    else
+    if (gap_next != gap_prev)
       use_next = gap_next < gap_prev;
+    else
+      use_next = prev != next && L.groups[next].count < L.groups[prev].count;
     const std::size_t left = use_next ? gi : prev, right = use_next ? next : gi;
     const std::size_t other = use_next ? next : prev;
     Group merged;
@@ -69,8 +71,8 @@ void merge_in_layer(LayerWork& L, int layer, int min_points, std::vector<std::st
     const int gap = cyclic_gap(L.groups[left].start + L.groups[left].len, L.groups[right].start, n);
     merged.len = L.groups[left].len + gap + L.groups[right].len;
     merged.count = L.groups[left].count + L.groups[right].count;
-    notes.push_back(fmt::format("layer {}: {} ({} points) merged with {} ({} points) into one slice over {}", layer,
-                                name(g, n), g.count, name(L.groups[other], n), L.groups[other].count,
+    notes.push_back(fmt::format("layer {}: {} ({} points) merged with {} ({} points) into one slice over {}",
+                                layer, name(g, n), g.count, name(L.groups[other], n), L.groups[other].count,
                                 name(merged, n)));
     L.groups[left] = merged;
     L.groups.erase(L.groups.begin() + static_cast<std::ptrdiff_t>(right));
@@ -128,7 +130,8 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
   // Layers (paper 2.2.1, Z direction).
   const Profile prof = measure_profile(cloud, profile_bin_mm(params, cloud.size(), zmax - zmin));
   Slices out;
-  out.layers = params.layering == Layering::paper ? paper_layers(prof, params) : adaptive_layers(prof, params);
+  out.layers =
+      params.layering == Layering::paper ? paper_layers(prof, params) : adaptive_layers(prof, params);
   const std::size_t G = out.layers.size();
 
   std::vector<LayerWork> work(G);
@@ -147,23 +150,25 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
   // Sectors (paper 2.2.1, projection-based), one layer per task: each task writes only its own
   // LayerWork, so the result does not depend on the thread count.
   const double w_eff = params.w_mm * (1.0 - params.overlap);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, G, 1), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t k = range.begin(); k != range.end(); ++k) {
-      LayerWork& L = work[k];
-      if (L.points.empty()) continue;
-      const Layer& layer = out.layers[k];
-      // Closing size from the point spacing on the surface (area of the band / points): the
-      // largest empty disc among N random points is about 1.7 spacings across.
-      const double area = prof.area_between(layer.z_min, layer.z_max);
-      const double spacing = area > 0 ? std::sqrt(area / double(L.points.size())) : params.pixel_mm;
-      const double closing = std::max(params.pixel_mm, 1.7 * spacing);
-      RingLabels rl = project_ring(cloud, L.points, params.pixel_mm, closing, w_eff,
-                                   params.labelling == Labelling::projection);
-      L.ring = rl.ring;
-      L.n = rl.sectors;
-      L.sector = params.labelling == Labelling::projection ? std::move(rl.sector) : label_polar(cloud, L.points, L.n);
-    }
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, G, 1), [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+          LayerWork& L = work[k];
+          if (L.points.empty()) continue;
+          const Layer& layer = out.layers[k];
+          // Closing size from the point spacing on the surface (area of the band / points): the
+          // largest empty disc among N random points is about 1.7 spacings across.
+          const double area = prof.area_between(layer.z_min, layer.z_max);
+          const double spacing = area > 0 ? std::sqrt(area / double(L.points.size())) : params.pixel_mm;
+          const double closing = std::max(params.pixel_mm, 1.7 * spacing);
+          RingLabels rl = project_ring(cloud, L.points, params.pixel_mm, closing, w_eff,
+                                       params.labelling == Labelling::projection);
+          L.ring = rl.ring;
+          L.n = rl.sectors;
+          L.sector = params.labelling == Labelling::projection ? std::move(rl.sector)
+                                                               : label_polar(cloud, L.points, L.n);
+        }
+      });
 
   // Per layer: groups of sectors, merged when too small.
   for (std::size_t k = 0; k < G; ++k) {
@@ -172,13 +177,16 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
     layer.circumference_mm = L.ring.circumference_mm;
     layer.sectors = L.n;
     if (L.points.empty()) {
-      out.merged_notes.push_back(fmt::format("layer {}: no points (z {:.1f} to {:.1f} mm)", k, layer.z_min, layer.z_max));
+      out.merged_notes.push_back(
+          fmt::format("layer {}: no points (z {:.1f} to {:.1f} mm)", k, layer.z_min, layer.z_max));
       continue;
     }
     if (L.ring.pixel_mm > params.pixel_mm)
-      log::warn("segment: layer {} is {:.0f} mm across; projection pixel raised from {} to {:.3f} mm (images are at "
-                "most {} pixels a side)",
-                k, 2 * L.ring.outer_radius_mm, params.pixel_mm, L.ring.pixel_mm, kMaxImageSide);
+      log::warn(
+          "segment: layer {} is {:.0f} mm across; projection pixel raised from {} to {:.3f} mm (images are "
+          "at "
+          "most {} pixels a side)",
+          k, 2 * L.ring.outer_radius_mm, params.pixel_mm, L.ring.pixel_mm, kMaxImageSide);
     if (!L.ring.closed)
       log::debug("segment: layer {}: the scan does not go all round the axis; W = 2 pi r_out = {:.1f} mm", k,
                  L.ring.circumference_mm);
@@ -192,10 +200,18 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
         L.groups.push_back({s, 1, counts[static_cast<std::size_t>(s)]});
       }
     }
-    if (!empty.empty())
-      out.merged_notes.push_back(fmt::format("layer {}: sector{} {} of {} ha{} no points (a gap in the scan)", k,
-                                             empty.size() > 1 ? "s" : "", fmt::join(empty, ", "), L.n,
+    if (!empty.empty()) {
+      std::vector<std::string> runs;  // "5-21", "3"
+      for (std::size_t i = 0; i < empty.size();) {
+        std::size_t j = i;
+        while (j + 1 < empty.size() && empty[j + 1] == empty[j] + 1) ++j;
+        runs.push_back(j == i ? fmt::format("{}", empty[i]) : fmt::format("{}-{}", empty[i], empty[j]));
+        i = j + 1;
+      }
+      out.merged_notes.push_back(fmt::format("layer {}: sector{} {} of {} ha{} no points (a gap in the scan)",
+                                             k, empty.size() > 1 ? "s" : "", fmt::join(runs, ", "), L.n,
                                              empty.size() > 1 ? "ve" : "s"));
+    }
     merge_in_layer(L, static_cast<int>(k), params.min_points, out.merged_notes);
   }
 
@@ -207,13 +223,16 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
   for (bool changed = true; changed;) {
     changed = false;
     for (std::size_t k = 0; k < G; ++k) {
-      if (!alive(k) || work[k].groups.size() != 1 || work[k].groups[0].count >= static_cast<std::size_t>(params.min_points))
+      if (!alive(k) || work[k].groups.size() != 1 ||
+          work[k].groups[0].count >= static_cast<std::size_t>(params.min_points))
         continue;
       int target = -1;
       for (int d = 1; d < static_cast<int>(G) && target < 0; ++d) {
         const int below = static_cast<int>(k) - d, above = static_cast<int>(k) + d;
-        if (below >= 0 && alive(static_cast<std::size_t>(below))) target = below;
-        else if (above < static_cast<int>(G) && alive(static_cast<std::size_t>(above))) target = above;
+        if (below >= 0 && alive(static_cast<std::size_t>(below)))
+          target = below;
+        else if (above < static_cast<int>(G) && alive(static_cast<std::size_t>(above)))
+          target = above;
       }
       if (target < 0) break;  // the whole cloud is one small slice
       // The small group's mean azimuth picks the target slice.
@@ -230,9 +249,9 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
           if (tg < 0) tg = T.sector_group[static_cast<std::size_t>(((s % T.n) + T.n) % T.n)];
       T.groups[static_cast<std::size_t>(tg)].count += work[k].groups[0].count;
       redirect[k] = {target, tg};
-      out.merged_notes.push_back(fmt::format("layer {}: its only slice ({} points) merged into layer {} sector {}", k,
-                                             work[k].groups[0].count, target,
-                                             T.groups[static_cast<std::size_t>(tg)].start));
+      out.merged_notes.push_back(
+          fmt::format("layer {}: its only slice ({} points) merged into layer {} sector {}", k,
+                      work[k].groups[0].count, target, T.groups[static_cast<std::size_t>(tg)].start));
       changed = true;
     }
   }
@@ -260,13 +279,15 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
   // Layers merged into others: follow the redirect chain (a target may itself have moved).
   auto resolve = [&](std::size_t k, int gi) {
     std::pair<int, int> at{static_cast<int>(k), gi};
-    while (redirect[static_cast<std::size_t>(at.first)].first >= 0) at = redirect[static_cast<std::size_t>(at.first)];
+    while (redirect[static_cast<std::size_t>(at.first)].first >= 0)
+      at = redirect[static_cast<std::size_t>(at.first)];
     return group_id[static_cast<std::size_t>(at.first)][static_cast<std::size_t>(at.second)];
   };
   for (std::size_t k = 0; k < G; ++k)
     if (redirect[k].first >= 0) {
       const int id = resolve(k, 0);
-      out.slices[static_cast<std::size_t>(id)].area_mm2 += prof.area_between(out.layers[k].z_min, out.layers[k].z_max);
+      out.slices[static_cast<std::size_t>(id)].area_mm2 +=
+          prof.area_between(out.layers[k].z_min, out.layers[k].z_max);
     }
 
   // Points -> slices, in index order (so each slice's list is ascending), then centroids.

@@ -22,20 +22,41 @@ Rgb hsv_to_rgb(double h, double s, double v) {
   const double c = v * s, hp = h * 6.0, x = c * (1 - std::abs(std::fmod(hp, 2.0) - 1)), m = v - c;
   double r = 0, g = 0, b = 0;
   switch (static_cast<int>(hp) % 6) {
-    case 0: r = c; g = x; break;
-    case 1: r = x; g = c; break;
-    case 2: g = c; b = x; break;
-    case 3: g = x; b = c; break;
-    case 4: r = x; b = c; break;
-    default: r = c; b = x; break;
+    case 0:
+      r = c;
+      g = x;
+      break;
+    case 1:
+      r = x;
+      g = c;
+      break;
+    case 2:
+      g = c;
+      b = x;
+      break;
+    case 3:
+      g = x;
+      b = c;
+      break;
+    case 4:
+      r = x;
+      b = c;
+      break;
+    default:
+      r = c;
+      b = x;
+      break;
   }
-  auto q = [&](double u) { return static_cast<std::uint8_t>(std::lround(std::clamp(u + m, 0.0, 1.0) * 255.0)); };
+  auto q = [&](double u) {
+    return static_cast<std::uint8_t>(std::lround(std::clamp(u + m, 0.0, 1.0) * 255.0));
+  };
   return {q(r), q(g), q(b)};
 }
 
 void check_match(const PointCloud& cloud, const Slices& slices) {
   if (slices.point_slice.size() != cloud.size())
-    fail(fmt::format("segment: {} slice labels for a cloud of {} points", slices.point_slice.size(), cloud.size()));
+    fail(fmt::format("segment: {} slice labels for a cloud of {} points", slices.point_slice.size(),
+                     cloud.size()));
 }
 
 cv::Vec3b bgr(const Rgb& c) { return {c.b, c.g, c.r}; }
@@ -51,7 +72,8 @@ Rgb slice_color(int id) {
 }
 
 std::string slices_csv(const Slices& slices) {
-  std::string out = "id,layer,sector,points,centroid_x,centroid_y,centroid_z,area_mm2,angle_min_deg,angle_max_deg\n";
+  std::string out =
+      "id,layer,sector,points,centroid_x,centroid_y,centroid_z,area_mm2,angle_min_deg,angle_max_deg\n";
   for (const Slice& s : slices.slices)
     out += fmt::format("{},{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n", s.id, s.layer, s.sector,
                        s.points.size(), s.centroid.x(), s.centroid.y(), s.centroid.z(), s.area_mm2,
@@ -79,7 +101,8 @@ void write_slices_ply(const std::filesystem::path& path, const PointCloud& cloud
   write_cloud(path, colored_by_slice(cloud, slices), options);
 }
 
-std::vector<std::uint8_t> unfolded_png(const PointCloud& cloud, const Slices& slices, const UnfoldedParams& params) {
+std::vector<std::uint8_t> unfolded_png(const PointCloud& cloud, const Slices& slices,
+                                       const UnfoldedParams& params) {
   check_match(cloud, slices);
   const std::size_t G = slices.layers.size();
   if (G == 0) fail("segment: no layers to draw");
@@ -96,7 +119,8 @@ std::vector<std::uint8_t> unfolded_png(const PointCloud& cloud, const Slices& sl
   // Which slice owns each (layer, sector) cell: from the slices' own ranges, then (for layers
   // whose points went into another layer's slice, or merged spans) from the points.
   std::vector<std::vector<int>> cell(G);
-  for (std::size_t k = 0; k < G; ++k) cell[k].assign(static_cast<std::size_t>(std::max(1, slices.layers[k].sectors)), -1);
+  for (std::size_t k = 0; k < G; ++k)
+    cell[k].assign(static_cast<std::size_t>(std::max(1, slices.layers[k].sectors)), -1);
   for (const Slice& sl : slices.slices) {
     auto& row = cell[static_cast<std::size_t>(sl.layer)];
     const int n = static_cast<int>(row.size());
@@ -130,7 +154,8 @@ std::vector<std::uint8_t> unfolded_png(const PointCloud& cloud, const Slices& sl
   for (int y = 0; y < PH; ++y) {
     const double s = S * (1.0 - (y + 0.5) / PH);
     const auto it = std::upper_bound(s0.begin(), s0.end(), s);
-    const std::size_t k = std::min<std::size_t>(G - 1, static_cast<std::size_t>(std::max<std::ptrdiff_t>(1, it - s0.begin()) - 1));
+    const std::size_t k = std::min<std::size_t>(
+        G - 1, static_cast<std::size_t>(std::max<std::ptrdiff_t>(1, it - s0.begin()) - 1));
     const auto& row = cell[k];
     for (int x = 0; x < PW; ++x) {
       const int sec = sector_of_angle((x + 0.5) / PW * kTwoPi, static_cast<int>(row.size()));
@@ -156,7 +181,8 @@ std::vector<std::uint8_t> unfolded_png(const PointCloud& cloud, const Slices& sl
   for (int y = 0; y < PH; ++y)
     for (int x = 0; x < PW; ++x) {
       const int id = ids.at<int>(y, x);
-      const bool border = (x + 1 < PW && ids.at<int>(y, x + 1) != id) || (y + 1 < PH && ids.at<int>(y + 1, x) != id);
+      const bool border =
+          (x + 1 < PW && ids.at<int>(y, x + 1) != id) || (y + 1 < PH && ids.at<int>(y + 1, x) != id);
       if (border) img.at<cv::Vec3b>(y + mt, x + ml) = cv::Vec3b(50, 50, 50);
     }
 
@@ -172,7 +198,8 @@ std::vector<std::uint8_t> unfolded_png(const PointCloud& cloud, const Slices& sl
     const cv::Size ts = cv::getTextSize(t, font, 0.45, 1, &base);
     cv::putText(img, t, cv::Point(x - ts.width / 2, mt + PH + 22), font, 0.45, ink, 1, cv::LINE_AA);
   }
-  cv::putText(img, "azimuth (deg)", cv::Point(ml + PW / 2 - 55, mt + PH + 48), font, 0.5, ink, 1, cv::LINE_AA);
+  cv::putText(img, "azimuth (deg)", cv::Point(ml + PW / 2 - 55, mt + PH + 48), font, 0.5, ink, 1,
+              cv::LINE_AA);
   double step = 50;
   for (const double cand : {50.0, 100.0, 200.0, 250.0, 500.0, 1000.0, 2000.0, 5000.0, 10000.0})
     if (S / cand <= 12) {
@@ -187,7 +214,8 @@ std::vector<std::uint8_t> unfolded_png(const PointCloud& cloud, const Slices& sl
     const cv::Size ts = cv::getTextSize(t, font, 0.45, 1, &base);
     cv::putText(img, t, cv::Point(ml - 10 - ts.width, y + ts.height / 2), font, 0.45, ink, 1, cv::LINE_AA);
   }
-  cv::putText(img, "meridian arc length from the base (mm)", cv::Point(8, mt - 10), font, 0.5, ink, 1, cv::LINE_AA);
+  cv::putText(img, "meridian arc length from the base (mm)", cv::Point(8, mt - 10), font, 0.5, ink, 1,
+              cv::LINE_AA);
   const std::string title = fmt::format("{} layers, {} slices (apex at the top)", G, slices.slices.size());
   int base = 0;
   const cv::Size ts = cv::getTextSize(title, font, 0.5, 1, &base);

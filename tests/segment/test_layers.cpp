@@ -49,8 +49,8 @@ TEST(AdaptiveLayers, SlantHeightsEqualOnTheTrueSurface) {
       EXPECT_NEAR(s, pitch, bin / 2) << "layer " << L.index << " z " << L.z_min << ".." << L.z_max;
       EXPECT_NEAR(L.slant_mm, pitch, 1e-6);
     }
-    std::printf("[ %s ] S %.2f (true %.2f), G %d, pitch %.3f, worst band error %.3f mm\n", c.name, prof.length(),
-                S_true, G, pitch, worst);
+    std::printf("[ %s ] S %.2f (true %.2f), G %d, pitch %.3f, worst band error %.3f mm\n", c.name,
+                prof.length(), S_true, G, pitch, worst);
     // The cap is the last layer and ends at the apex.
     EXPECT_NEAR(layers.back().z_max, c.shape.L, 2.0);
     EXPECT_NEAR(layers.front().z_min, 0.0, 1.5);

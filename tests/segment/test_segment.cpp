@@ -113,8 +113,9 @@ TEST(Projection, AgreesWithPolarLabelling) {
     }
   }
   const double agree = 1.0 - double(differ) / double(total);
-  std::printf("projection vs polar: %zu of %zu points differ (agreement %.4f %%), worst %.3f mm from a border\n",
-              differ, total, 100 * agree, worst_border_distance);
+  std::printf(
+      "projection vs polar: %zu of %zu points differ (agreement %.4f %%), worst %.3f mm from a border\n",
+      differ, total, 100 * agree, worst_border_distance);
   EXPECT_GE(agree, 0.999);
   EXPECT_LE(worst_border_distance, params.pixel_mm * std::sqrt(0.5) + 1e-6);
 }
@@ -127,7 +128,8 @@ TEST(Segment, PolarLabellingAlsoPartitions) {
   expect_partition(polar, paraboloid_cloud().size(), 30);
   ASSERT_EQ(polar.slices.size(), proj.slices.size());
   std::size_t same = 0;
-  for (std::size_t i = 0; i < polar.point_slice.size(); ++i) same += polar.point_slice[i] == proj.point_slice[i];
+  for (std::size_t i = 0; i < polar.point_slice.size(); ++i)
+    same += polar.point_slice[i] == proj.point_slice[i];
   EXPECT_GE(double(same) / double(polar.point_slice.size()), 0.999);
 }
 
@@ -156,7 +158,8 @@ TEST(Segment, HolesLeaveSmallerSlicesNeverACrash) {
   std::vector<test::Hole> holes;
   // Discs of 40 and 80 mm radius, one at the apex, one on a sector border at the base.
   holes.push_back({Eigen::Vector3d(0, 0, 1200), 80});
-  holes.push_back({Eigen::Vector3d(shape.radius(300) * std::cos(0.5), shape.radius(300) * std::sin(0.5), 300), 40});
+  holes.push_back(
+      {Eigen::Vector3d(shape.radius(300) * std::cos(0.5), shape.radius(300) * std::sin(0.5), 300), 40});
   holes.push_back({Eigen::Vector3d(shape.radius(40), 0, 40), 80});
   holes.push_back({Eigen::Vector3d(0, shape.radius(900), 900), 120});
   const PointCloud cloud = test::sample_radome(shape, 60000, 0.3, 9, holes);
@@ -169,7 +172,8 @@ TEST(Segment, SmallSlicesAreMergedWithANeighbourAndReported) {
   // Remove almost all points of one sector of layer 2 (keep 5): that slice must be merged.
   const PointCloud& full = paraboloid_cloud();
   const Slices ref = segment(full, {});
-  const Slice& victim = ref.slices[static_cast<std::size_t>(ref.layers[0].sectors + ref.layers[1].sectors + 4)];
+  const Slice& victim =
+      ref.slices[static_cast<std::size_t>(ref.layers[0].sectors + ref.layers[1].sectors + 4)];
   ASSERT_EQ(victim.layer, 2);
   std::vector<std::uint8_t> keep(full.size(), 1);
   for (std::size_t j = 5; j < victim.points.size(); ++j) keep[victim.points[j]] = 0;
@@ -212,9 +216,33 @@ TEST(Segment, OneSidedScanKeepsTheFullCircleSectors) {
   }
 }
 
+// Next to a scan gap a small slice joins its truly adjacent sector, not the one across the gap.
+TEST(Segment, SmallSliceNextToAGapMergesWithTheAdjacentSector) {
+  const PointCloud& full = paraboloid_cloud();
+  const Slices ref = segment(full, {});
+  const int first = ref.layers[0].sectors + ref.layers[1].sectors;  // id of layer 2, sector 0
+  std::vector<std::uint8_t> keep(full.size(), 1);
+  for (int sec = 5; sec <= 21; ++sec) {
+    const Slice& sl = ref.slices[static_cast<std::size_t>(first + sec)];
+    ASSERT_EQ(sl.layer, 2);
+    for (std::size_t j = sec == 21 ? 3 : 0; j < sl.points.size(); ++j) keep[sl.points[j]] = 0;
+  }
+  PointCloud cloud = full;
+  cloud.filter(keep);
+  const Slices s = segment(cloud, {});
+  expect_partition(s, cloud.size(), 30);
+  bool merged_note = false;
+  for (const std::string& note : s.merged_notes) {
+    if (note.find("layer 2: sector 21 (3 points) merged with sector 22") != std::string::npos) merged_note = true;
+    EXPECT_EQ(note.find("merged with sector 4"), std::string::npos) << note;
+  }
+  EXPECT_TRUE(merged_note) << "no merge of layer 2 sector 21 into 22";
+}
+
 TEST(Segment, TinyCloudIsOneSlice) {
   PointCloud cloud;
-  for (int i = 0; i < 10; ++i) cloud.positions.emplace_back(100.0f * std::cos(i * 0.6f), 100.0f * std::sin(i * 0.6f), float(i));
+  for (int i = 0; i < 10; ++i)
+    cloud.positions.emplace_back(100.0f * std::cos(i * 0.6f), 100.0f * std::sin(i * 0.6f), float(i));
   const Slices s = segment(cloud, {});
   ASSERT_EQ(s.slices.size(), 1u);
   EXPECT_EQ(s.slices[0].points.size(), 10u);
@@ -253,7 +281,8 @@ TEST(Segment, PaperLayeringGivesHcosThetaBands) {
   // dh = 100 cos(36.87 deg) = 79.9999 mm.
   const double dh = 100.0 * std::cos(36.87 * kPi / 180.0);
   EXPECT_EQ(s.layers.size(), static_cast<std::size_t>(std::ceil((zmax - zmin) / dh)));
-  for (std::size_t k = 0; k + 1 < s.layers.size(); ++k) EXPECT_NEAR(s.layers[k].z_max - s.layers[k].z_min, dh, 1e-9);
+  for (std::size_t k = 0; k + 1 < s.layers.size(); ++k)
+    EXPECT_NEAR(s.layers[k].z_max - s.layers[k].z_min, dh, 1e-9);
 }
 
 TEST(Segment, OverlapShrinksTheBandsAndSectors) {

@@ -51,14 +51,15 @@ TEST(SlicesCsv, OneRowPerSliceAndPointsAddUp) {
   const Slices& s = small_slices();
   const auto lines = lines_of(slices_csv(s));
   ASSERT_EQ(lines.size(), s.slices.size() + 1);
-  EXPECT_EQ(lines[0], "id,layer,sector,points,centroid_x,centroid_y,centroid_z,area_mm2,angle_min_deg,angle_max_deg");
+  EXPECT_EQ(lines[0],
+            "id,layer,sector,points,centroid_x,centroid_y,centroid_z,area_mm2,angle_min_deg,angle_max_deg");
   std::size_t total = 0;
   for (std::size_t k = 1; k < lines.size(); ++k) {
     int id, layer, sector;
     std::size_t pts;
     double cx, cy, cz, area, a0, a1;
-    ASSERT_EQ(std::sscanf(lines[k].c_str(), "%d,%d,%d,%zu,%lf,%lf,%lf,%lf,%lf,%lf", &id, &layer, &sector, &pts, &cx, &cy,
-                          &cz, &area, &a0, &a1),
+    ASSERT_EQ(std::sscanf(lines[k].c_str(), "%d,%d,%d,%zu,%lf,%lf,%lf,%lf,%lf,%lf", &id, &layer, &sector,
+                          &pts, &cx, &cy, &cz, &area, &a0, &a1),
               10)
         << lines[k];
     EXPECT_EQ(id, static_cast<int>(k - 1));
@@ -84,7 +85,8 @@ TEST(SlicesPly, EveryPointCarriesItsSliceColour) {
 }
 
 std::uint32_t be32(const std::vector<std::uint8_t>& b, std::size_t at) {
-  return (std::uint32_t(b[at]) << 24) | (std::uint32_t(b[at + 1]) << 16) | (std::uint32_t(b[at + 2]) << 8) | b[at + 3];
+  return (std::uint32_t(b[at]) << 24) | (std::uint32_t(b[at + 1]) << 16) | (std::uint32_t(b[at + 2]) << 8) |
+         b[at + 3];
 }
 
 TEST(UnfoldedPng, IsAPngOfThePlotSizeAndDeterministic) {
@@ -97,7 +99,8 @@ TEST(UnfoldedPng, IsAPngOfThePlotSizeAndDeterministic) {
   EXPECT_EQ(be32(png, 16), 1554u);
   double S = 0;
   for (const Layer& L : small_slices().layers) S += L.slant_mm;
-  const double plot_h = std::clamp(std::round(1440 * S / small_slices().layers[0].circumference_mm), 240.0, 1600.0);
+  const double plot_h =
+      std::clamp(std::round(1440 * S / small_slices().layers[0].circumference_mm), 240.0, 1600.0);
   EXPECT_EQ(be32(png, 20), static_cast<std::uint32_t>(plot_h) + 108u);
   EXPECT_EQ(png, unfolded_png(small_radome(), small_slices()));
 }
@@ -120,7 +123,8 @@ struct CliFixture {
   }
   std::vector<std::string> outputs() const {
     std::vector<std::string> names;
-    for (const auto& e : std::filesystem::directory_iterator(out)) names.push_back(e.path().filename().string());
+    for (const auto& e : std::filesystem::directory_iterator(out))
+      names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
     return names;
   }
@@ -130,7 +134,8 @@ TEST(SegmentCli, WritesTheFourFiles) {
   CliFixture f;
   const auto r = test::run_cli({"segment", f.in.string(), f.out.string(), "--assume-aligned"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(f.outputs(), (std::vector<std::string>{"align.json", "slices.csv", "slices.ply", "unfolded.png"}));
+  EXPECT_EQ(f.outputs(),
+            (std::vector<std::string>{"align.json", "slices.csv", "slices.ply", "unfolded.png"}));
   EXPECT_EQ(test::read_bytes(f.out / "slices.csv"), slices_csv(small_slices()));
   EXPECT_NE(test::read_bytes(f.out / "align.json").find("assumed"), std::string::npos);
   EXPECT_NE(r.out.find("slices"), std::string::npos);
@@ -161,8 +166,10 @@ TEST(SegmentCli, SetOverridesSegmentKeys) {
 
 TEST(SegmentCli, SameFilesForAnyThreadCount) {
   CliFixture f;
-  const auto a = test::run_cli({"--threads", "1", "segment", f.in.string(), (f.out / "a").string(), "--assume-aligned"});
-  const auto b = test::run_cli({"--threads", "2", "segment", f.in.string(), (f.out / "b").string(), "--assume-aligned"});
+  const auto a =
+      test::run_cli({"--threads", "1", "segment", f.in.string(), (f.out / "a").string(), "--assume-aligned"});
+  const auto b =
+      test::run_cli({"--threads", "2", "segment", f.in.string(), (f.out / "b").string(), "--assume-aligned"});
   ASSERT_EQ(a.exit_code, 0) << a.err;
   ASSERT_EQ(b.exit_code, 0) << b.err;
   for (const char* name : {"slices.csv", "slices.ply", "unfolded.png", "align.json"})
@@ -173,8 +180,8 @@ TEST(SegmentCli, SameFilesForAnyThreadCount) {
 TEST(SegmentCli, RealDomeScan) {
   CLEANPATH_REQUIRE_SHARED(wok, "data/snp_wok/part_scan.ply");
   test::TempDir dir;
-  const auto r = test::run_cli({"segment", wok.string(), (dir / "out").string(), "--units", "m", "--sample-points",
-                                "8000", "--set", "segment.min_points=20"});
+  const auto r = test::run_cli({"segment", wok.string(), (dir / "out").string(), "--units", "m",
+                                "--sample-points", "8000", "--set", "segment.min_points=20"});
   if (r.exit_code != 0 && r.err.find("not built yet") != std::string::npos) GTEST_SKIP() << r.err;
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = lines_of(test::read_bytes(dir / "out" / "slices.csv"));

@@ -52,8 +52,8 @@ struct RingMeasure {
 
 struct RingLabels {
   RingMeasure ring;
-  int sectors = 0;              ///< n (0 when there are no points)
-  std::vector<int> sector;      ///< per index given, 0 <= sector < n (empty unless labels were asked for)
+  int sectors = 0;          ///< n (0 when there are no points)
+  std::vector<int> sector;  ///< per index given, 0 <= sector < n (empty unless labels were asked for)
 };
 
 /// The sector of an azimuth (radians, any value): floor(mod(a, 2 pi) / (2 pi / n)), in [0, n).
@@ -62,8 +62,8 @@ int sector_of_angle(double azimuth_rad, int n);
 /// Steps 1-7 above for the points `indices` of `cloud`; `sector_width_mm` is w (n = ceil(W / w),
 /// at least 1). With label_points false, steps 6-7 are skipped. Throws Error when n would exceed
 /// kMaxSectors. No points: all zero.
-RingLabels project_ring(const PointCloud& cloud, std::span<const std::uint32_t> indices,
-                        double pixel_mm, double closing_mm, double sector_width_mm, bool label_points);
+RingLabels project_ring(const PointCloud& cloud, std::span<const std::uint32_t> indices, double pixel_mm,
+                        double closing_mm, double sector_width_mm, bool label_points);
 
 /// Direct polar labelling: sector_of_angle(atan2(y, x), n) for each point.
 std::vector<int> label_polar(const PointCloud& cloud, std::span<const std::uint32_t> indices, int n);

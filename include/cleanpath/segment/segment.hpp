@@ -27,10 +27,10 @@
 // Overlap shrinks both the band pitch (h) and the sector arc (w), so neighbouring cleaning
 // patches of the full h x w share that fraction.
 // Slices with fewer than min_points points are merged with an adjacent sector of the same layer
-// (the one with fewer points; ties: the smaller angular gap, then the preceding one) until all
-// are large enough; a layer left with a single small slice joins the slice at its azimuth in the
-// nearest layer below (else above). Sectors without points (scan gaps) are not slices. Every
-// merge and gap is reported in Slices::merged_notes.
+// (the nearer one across any empty sectors, then the one with fewer points, then the preceding
+// one) until all are large enough; a layer left with a single small slice joins the slice at its
+// azimuth in the nearest layer below (else above). Sectors without points (scan gaps) are not
+// slices. Every merge and gap is reported in Slices::merged_notes.
 //
 // Deterministic: the same cloud and params give the same Slices whatever the thread count.
 
@@ -56,16 +56,16 @@ std::string labelling_name(Labelling l);
 
 struct SegmentParams {
   Layering layering = Layering::adaptive;
-  double h_mm = 100.0;                             ///< laser cleaning range along the meridian (band slant height)
+  double h_mm = 100.0;  ///< laser cleaning range along the meridian (band slant height)
   double theta_rad = 36.87 * 3.14159265358979323846 / 180.0;  ///< paper mode only: the paper's experiment
-  double overlap = 0.0;                            ///< 0 <= overlap < 1: fraction of h and w shared by neighbours
+  double overlap = 0.0;  ///< 0 <= overlap < 1: fraction of h and w shared by neighbours
   /// Projection image pixel (mm). The image method mislabels points in a strip about pixel/4 wide
   /// along every sector border (about 0.3 * pixel / w of the points: 0.07 % at 0.25 mm and
   /// w = 100 mm); 0.25 mm keeps it below 0.1 %. Images are limited to 8192 pixels a side (the
   /// pixel grows, with a warning, for a larger part).
   double pixel_mm = 0.25;
-  double w_mm = 100.0;                             ///< horizontal (circumferential) cleaning range
-  int min_points = 30;                             ///< fewer points than this cannot carry a plane fit: merged
+  double w_mm = 100.0;  ///< horizontal (circumferential) cleaning range
+  int min_points = 30;  ///< fewer points than this cannot carry a plane fit: merged
   Labelling labelling = Labelling::projection;
 };
 
@@ -76,27 +76,28 @@ void validate(const SegmentParams& params);
 
 struct Layer {
   int index = 0;
-  double z_min = 0, z_max = 0;     ///< height range (mm); points with z_min <= z < z_max (first/last open)
-  double circumference_mm = 0;     ///< W: from the ring's outer contour (see projection.hpp)
-  int sectors = 0;                 ///< n = ceil(W / w')
-  double slant_mm = 0;             ///< meridian arc length of the band, from the measured profile
+  double z_min = 0, z_max = 0;  ///< height range (mm); points with z_min <= z < z_max (first/last open)
+  double circumference_mm = 0;  ///< W: from the ring's outer contour (see projection.hpp)
+  int sectors = 0;              ///< n = ceil(W / w')
+  double slant_mm = 0;          ///< meridian arc length of the band, from the measured profile
 };
 
 struct Slice {
-  int id = 0;                            ///< 0-based, consecutive, ordered by (layer, sector)
+  int id = 0;  ///< 0-based, consecutive, ordered by (layer, sector)
   int layer = 0;
-  int sector = 0;                        ///< first sector of the slice (0-based)
-  std::vector<std::uint32_t> points;     ///< indices into the input cloud, ascending
+  int sector = 0;                                      ///< first sector of the slice (0-based)
+  std::vector<std::uint32_t> points;                   ///< indices into the input cloud, ascending
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< mean of the points (paper eq. 12)
-  double area_mm2 = 0;                   ///< surface area of the patch from the measured profile
-  double angle_min = 0, angle_max = 0;   ///< azimuth range (rad), 0 <= angle_min < 2 pi, angle_max > angle_min (may exceed 2 pi when merged across 0)
+  double area_mm2 = 0;                  ///< surface area of the patch from the measured profile
+  double angle_min = 0, angle_max = 0;  ///< azimuth range (rad), 0 <= angle_min < 2 pi, angle_max > angle_min
+                                        ///< (may exceed 2 pi when merged across 0)
 };
 
 struct Slices {
   std::vector<Layer> layers;
   std::vector<Slice> slices;
-  std::vector<std::int32_t> point_slice;   ///< slice id of every input point (all >= 0)
-  std::vector<std::string> merged_notes;   ///< one line per merge / empty sector
+  std::vector<std::int32_t> point_slice;  ///< slice id of every input point (all >= 0)
+  std::vector<std::string> merged_notes;  ///< one line per merge / empty sector
 };
 
 /// Segments a cloud in the part frame. Throws Error for bad params (validate) or an empty cloud.
