@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -146,12 +147,6 @@ ProfilePoint Profile::at(double u) const {
 
 namespace {
 
-// g(u) = (1/2) d/du |P(u) - q|^2.
-double dist_grad(const Profile& prof, double u, double rho, double z) {
-  const ProfilePoint p = prof.at(u);
-  return (p.r - rho) * p.dr + (p.z - z) * p.dz;
-}
-
 // Brent's root finder on [a, b] with g(a) < 0 <= g(b); converges to machine precision in u.
 template <class F>
 double brent_root(F g, double a, double b, double fa, double fb) {
@@ -203,32 +198,59 @@ double brent_root(F g, double a, double b, double fa, double fb) {
 
 }  // namespace
 
-double closest_param(const Profile& prof, double rho, double z) {
+namespace {
+// The sample grid of closest_param, cached per thread for the last profile used (queries come in
+// long runs on one shape); a pure function of the profile, so results do not depend on the cache.
+struct Grid {
+  RadomeShapeKind kind{};
+  double L = -1, R = -1, rn = -1;
+  std::vector<double> u;
+  std::vector<ProfilePoint> p;
+};
+
+const Grid& grid_for(const Profile& prof) {
   constexpr int kSamples = 256;
-  auto dist2 = [&](double u) {
-    const ProfilePoint p = prof.at(u);
-    return (p.r - rho) * (p.r - rho) + (p.z - z) * (p.z - z);
-  };
-  auto g = [&](double u) { return dist_grad(prof, u, rho, z); };
-  double best_u = 0.0, best = dist2(0.0);
-  auto consider = [&](double u) {
-    const double d = dist2(u);
+  thread_local Grid g;
+  if (g.kind == prof.kind && g.L == prof.L && g.R == prof.R && g.rn == prof.rn && !g.u.empty()) return g;
+  g.kind = prof.kind;
+  g.L = prof.L;
+  g.R = prof.R;
+  g.rn = prof.rn;
+  g.u.clear();
+  g.p.clear();
+  const double bp = prof.breakpoint();
+  for (int i = 0; i <= kSamples; ++i) {
+    const double u = prof.u_max * i / kSamples;
+    // Put the blunted cone's junction on the grid so that each bracket is smooth.
+    if (bp > 0 && !g.u.empty() && g.u.back() < bp && u > bp) g.u.push_back(bp);
+    g.u.push_back(u);
+  }
+  for (double u : g.u) g.p.push_back(prof.at(u));
+  return g;
+}
+}  // namespace
+
+double closest_param(const Profile& prof, double rho, double z) {
+  const Grid& grid = grid_for(prof);
+  auto dist2 = [&](const ProfilePoint& p) { return (p.r - rho) * (p.r - rho) + (p.z - z) * (p.z - z); };
+  auto grad = [&](const ProfilePoint& p) { return (p.r - rho) * p.dr + (p.z - z) * p.dz; };
+  auto g = [&](double u) { return grad(prof.at(u)); };
+  double best_u = 0.0, best = dist2(grid.p[0]);
+  double g_prev = grad(grid.p[0]);
+  for (std::size_t i = 1; i < grid.u.size(); ++i) {
+    const double d = dist2(grid.p[i]), gu = grad(grid.p[i]);
     if (d < best) {
       best = d;
-      best_u = u;
+      best_u = grid.u[i];
     }
-  };
-  consider(prof.u_max);
-  const double bp = prof.breakpoint();
-  double u_prev = 0.0, g_prev = g(0.0);
-  for (int i = 1; i <= kSamples; ++i) {
-    double u = prof.u_max * i / kSamples;
-    // Put the blunted cone's junction on the grid so each bracket is smooth.
-    if (bp > 0 && u_prev < bp && u > bp) u = bp, --i;
-    const double gu = g(u);
-    consider(u);
-    if (g_prev < 0 && gu >= 0) consider(brent_root(g, u_prev, u, g_prev, gu));
-    u_prev = u;
+    if (g_prev < 0 && gu >= 0) {
+      const double u = brent_root(g, grid.u[i - 1], grid.u[i], g_prev, gu);
+      const double du = dist2(prof.at(u));
+      if (du < best) {
+        best = du;
+        best_u = u;
+      }
+    }
     g_prev = gu;
   }
   return best_u;

@@ -208,7 +208,7 @@ TEST(SynthShape, DistanceOfPointsOffsetAlongTheNormal) {
     SCOPED_TRACE(label(s));
     const double L = s.length_mm;
     for (int i = 0; i < 40; ++i) {
-      const double z = L * (0.05 + 0.8 * i / 39.0), phi = 0.7 + 0.37 * i;
+      const double z = L * (0.001 + 0.849 * i / 39.0), phi = 0.7 + 0.37 * i;  // from 1e-3 L above the rim
       const double r = s.radius_at(z);
       const Eigen::Vector3d p(r * std::cos(phi), r * std::sin(phi), z);
       // Analytic normal of rho - r(z) = 0 (central difference of the profile, away from the apex).
@@ -227,9 +227,16 @@ TEST(SynthShape, DistanceOfPointsOffsetAlongTheNormal) {
     const double R = 0.5 * s.diameter_mm;
     EXPECT_NEAR(s.distance_to_surface({R + 10, 0, -10}), 10 * std::sqrt(2.0), 1e-6);
     EXPECT_LT((s.closest_point({0, R + 10, -10}) - Eigen::Vector3d(0, R, 0)).norm(), 1e-6);
-    // Inside near the apex.
-    const double zin = L - 2.0;
-    EXPECT_LE(s.distance_to_surface({0, 0, zin}), 2.0 + 1e-9);
+    // Inside near the apex: 2 mm below a smooth apex whose curvature radius exceeds 2 mm (ellipsoid
+    // R^2/L, paraboloid R^2/(2L), blunted cone rn) the apex is the closest point; the pointed ogive
+    // (L > R; at L = R it is a hemisphere) and the von Karman tip (infinite curvature) have their
+    // sides closer.
+    const double d_apex = s.distance_to_surface({0, 0, L - 2.0});
+    if ((s.kind == RadomeShapeKind::tangent_ogive && L > 0.5 * s.diameter_mm) || s.kind == RadomeShapeKind::von_karman) {
+      EXPECT_LT(d_apex, 2.0);
+    } else {
+      EXPECT_NEAR(d_apex, 2.0, 1e-6);
+    }
   }
 }
 

@@ -44,6 +44,16 @@ struct RadomeShape {
   double area_mm2() const;
 };
 
+/// The simulated scan, in order: `points` area-uniform surface samples (exact analytic r(z),
+/// computed in double); with views = K > 0 a sample is kept when one of K stations sees it (evenly
+/// in azimuth, 1.5 max(L, D) from the axis, heights L (j + 1/2) / K, incidence <= 80 deg; convex
+/// shapes need no ray casting; the cap around a smooth apex faces away from every station and is
+/// never seen); then the hole discs (Euclidean radius around area-uniform centres) are removed; then
+/// noise moves the rest along the true normal. Outliers: round(outliers * points), 70 % uniform in
+/// the bounding box enlarged by 20 %, 30 % in clusters of 12 "flying pixels" 10..150 mm along a
+/// station's ray that grazes the silhouette. Stand (not occluded): round(0.05 * points) on an
+/// annular plate 10 mm under the rim (0.85 R .. 1.15 R) and four legs (radius 0.03 D, 0.4 L long).
+/// Cloud order: surface points, outliers (normal 0, 0, 0), stand points.
 struct SynthParams {
   RadomeShape shape;
   std::size_t points = 200000;      ///< points on the surface before defects (area-uniform)
