@@ -90,7 +90,7 @@ TEST(Lzf, RepetitiveDataCompressesNearTheFormatLimit) {
 }
 
 TEST(Lzf, ChunkedIsOneValidStreamAndThreadCountIndependent) {
-  Bytes in = float_bytes(900'000);  // 3.6 MB: four 1 MiB chunks
+  Bytes in = float_bytes(900'000);  // 3.6 MB, plus 0.5 MB of noise below
   const Bytes noise = random_bytes(500'000, 3);
   in.insert(in.end(), noise.begin(), noise.end());
   set_thread_count(1);
@@ -101,6 +101,13 @@ TEST(Lzf, ChunkedIsOneValidStreamAndThreadCountIndependent) {
   EXPECT_EQ(one, two);
   EXPECT_EQ(decompress_ok(one, in.size()), in);
   EXPECT_TRUE(lzf::compress_chunked({}).empty());
+  // The parts written into one scratch buffer are the same stream.
+  Bytes scratch(lzf::chunks_bound(in.size()));
+  const auto parts = lzf::compress_chunks(in, scratch);
+  EXPECT_EQ(parts.size(), 4u);  // 4.1 MB: three full 1 MiB chunks and a partial one
+  Bytes joined;
+  for (const auto& p : parts) joined.insert(joined.end(), p.begin(), p.end());
+  EXPECT_EQ(joined, one);
 }
 
 TEST(Lzf, DecodesHandMadeStreams) {

@@ -405,6 +405,17 @@ TEST(Pcd, PaddingFieldsAreSkippedAndNotStoredInCompressedBlocks) {
   EXPECT_EQ(c.positions[1], Eigen::Vector3f(4, 5, 6));
 }
 
+TEST(Pcd, TrailingPaddingAfterBinaryDataIsAccepted) {
+  // PCL pads binary files with zeros up to a page boundary; the records end where POINTS says.
+  TempDir d;
+  Bytes b;
+  b.put(1.f).put(2.f).put(3.f);
+  write_bytes(d / "p.pcd", header("x y z", "4 4 4", "F F F", "1 1 1", 1, 1, "binary") + b.s + std::string(4000, '\0'));
+  const PointCloud c = read_pcd(d / "p.pcd");
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c.positions[0], Eigen::Vector3f(1, 2, 3));
+}
+
 TEST(Pcd, OrganizedCloudReportsWidthAndHeight) {
   TempDir d;
   Bytes b;
