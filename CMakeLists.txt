@@ -52,7 +52,10 @@ endif()
 file(GLOB_RECURSE CLEANPATH_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.cpp")
 add_library(cleanpath STATIC ${CLEANPATH_SOURCES})
 target_include_directories(cleanpath PUBLIC "${PROJECT_SOURCE_DIR}/include"
-  PRIVATE "${PROJECT_SOURCE_DIR}/src" ${NANOFLANN_INCLUDE_DIR} ${OPENCV_INCLUDE_DIR})
+  PRIVATE "${PROJECT_SOURCE_DIR}/src")
+# Third-party headers as system includes: their own warnings (OpenCV's deprecated enum arithmetic
+# under C++20) are not ours to fix and must not fail -Werror builds.
+target_include_directories(cleanpath SYSTEM PRIVATE ${NANOFLANN_INCLUDE_DIR} ${OPENCV_INCLUDE_DIR})
 target_link_libraries(cleanpath PUBLIC Eigen3::Eigen TBB::tbb fmt::fmt spdlog::spdlog
   nlohmann_json::nlohmann_json yaml-cpp PRIVATE ${OPENCV_LIBS} cleanpath_warnings)
 target_compile_definitions(cleanpath PUBLIC CLEANPATH_VERSION="${PROJECT_VERSION}"
