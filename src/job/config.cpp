@@ -162,7 +162,7 @@ const std::vector<KeyDef>& keys() {
          j.segment.theta_rad = d * kDeg;
        },
        [](const JobConfig& j) { return num(std::round(j.segment.theta_rad / kDeg * 1e9) / 1e9); }},
-      {"segment.overlap", "overlap between neighbouring layers, fraction of h (0 <= overlap < 1)",
+      {"segment.overlap", "overlap between neighbouring bands and sectors, fraction of h and of w (0 <= overlap < 1)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          const double v = as_double(n, c);
          if (v < 0 || v >= 1) c.bad(fmt::format("must be in [0, 1), got {}", v));
