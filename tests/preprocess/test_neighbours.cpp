@@ -55,6 +55,23 @@ TEST(Neighbours, AnyCellSizeGivesTheSameExactAnswer) {
   for (double cell : {0.05, 1.0, 7.0, 1000.0}) expect_knn_matches_brute_force(c, 20, cell);
 }
 
+TEST(Neighbours, DistanceOnlyBatchMatchesBruteForce) {
+  for (const PointCloud& c : {shell_cloud(1200, 40, 23), lattice_cloud(8, 2)}) {
+    const NeighbourIndex index(c);
+    for (std::size_t k : {1, 9, 50}) {
+      std::vector<std::vector<double>> got(c.size());
+      index.for_each_knn_distances(k, [&](std::size_t i, std::span<const double> d2) { got[i].assign(d2.begin(), d2.end()); });
+      std::size_t bad = 0;
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        std::vector<double> want;
+        for (const auto& nb : bf_knn(c, c.positions[i].cast<double>(), k, i)) want.push_back(nb.dist2);
+        if (got[i] != want) ++bad;
+      }
+      EXPECT_EQ(bad, 0u) << "k = " << k;
+    }
+  }
+}
+
 TEST(Neighbours, KGreaterThanCloudGivesAllOtherPoints) {
   const PointCloud c = cube_cloud(30, 1);
   const NeighbourIndex index(c);
