@@ -63,15 +63,15 @@ int run_demo(const DemoArgs& a) {
   const SynthResult scan = synth_radome(sp);
   write_cloud(dir / "scan.ply", scan.cloud);
   write_file_atomic(dir / "scan.truth.json", truth_to_json(scan.truth, sp));
-  say(fmt::format("scan        {:>9} points  ({} ogive {:.0f} x {:.0f} mm, {} stations, noise {} mm, "
+  say(fmt::format("{:<16}{:>9} points  ({} ogive {:.0f} x {:.0f} mm, {} stations, noise {} mm, "
                   "{} outliers, {} holes)  {:.2f} s",
-                  scan.cloud.size(), "tangent", sp.shape.length_mm, sp.shape.diameter_mm, sp.views,
+                  "scan", scan.cloud.size(), "tangent", sp.shape.length_mm, sp.shape.diameter_mm, sp.views,
                   sp.noise_mm, scan.truth.outlier_points, sp.holes, seconds_since(t0)));
 
   // 2. Preprocess (paper 2.1.2).
   const PreprocessResult pre = preprocess(scan.cloud, job.preprocess);
   for (const auto& st : pre.stages)
-    say(fmt::format("{:<11} {:>9} -> {:>9} points  {:.2f} s", st.name, st.points_in, st.points_out,
+    say(fmt::format("{:<16}{:>9} -> {:>9} points  {:.2f} s", st.name, st.points_in, st.points_out,
                     st.seconds));
   write_cloud(dir / "filtered.ply", pre.cloud);
 
@@ -84,9 +84,9 @@ int run_demo(const DemoArgs& a) {
   const Eigen::Vector3d true_origin = scan.truth.pose.translation();
   const Eigen::Vector3d d = frame.origin_scan - true_origin;
   const double origin_off_axis = (d - d.dot(true_axis) * true_axis).norm();
-  say(fmt::format("align       axis {} (fit RMS {:.3f} mm)  error vs truth {:.3f} deg, origin {:.2f} mm "
+  say(fmt::format("{:<16}axis {} (fit RMS {:.3f} mm)  error vs truth {:.3f} deg, origin {:.2f} mm "
                   "off axis, {:.2f} mm along  {:.2f} s",
-                  frame.method, frame.fit_rms_mm, axis_err_deg, origin_off_axis, d.dot(true_axis),
+                  "align", frame.method, frame.fit_rms_mm, axis_err_deg, origin_off_axis, d.dot(true_axis),
                   seconds_since(t0)));
   write_file_atomic(dir / "align.json", frame_to_json(frame));
   const PointCloud part = to_part_frame(pre.cloud, frame);
@@ -95,8 +95,8 @@ int run_demo(const DemoArgs& a) {
   // 4. Segment (paper 2.2): layers x sectors = slices.
   t0 = std::chrono::steady_clock::now();
   const Slices slices = segment(part, job.segment);
-  say(fmt::format("segment     {} layers, {} slices ({} layering, h {} mm, w {} mm), {} merges  {:.2f} s",
-                  slices.layers.size(), slices.slices.size(), layering_name(job.segment.layering),
+  say(fmt::format("{:<16}{} layers, {} slices ({} layering, h {} mm, w {} mm), {} merges  {:.2f} s",
+                  "segment", slices.layers.size(), slices.slices.size(), layering_name(job.segment.layering),
                   job.segment.h_mm, job.segment.w_mm, slices.merged_notes.size(), seconds_since(t0)));
   write_slices_ply(dir / "slices.ply", part, slices);
   write_slices_csv(dir / "slices.csv", slices);
