@@ -93,7 +93,12 @@ PointCloud read_cloud(const fs::path& path, const ReadOptions& options, ReadRepo
   }
 
   if (cloud.is_mesh() && !options.keep_mesh) {
-    cloud = sample_mesh(cloud, options.sample);
+    try {
+      cloud = sample_mesh(cloud, options.sample);
+    } catch (const Error& e) {
+      if (!e.file().empty()) throw;
+      fail(path, e.message());  // name the mesh file the problem is in
+    }
     rep.sampled_from_mesh = true;
   }
   return cloud;

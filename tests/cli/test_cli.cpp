@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "cleanpath/cloud/io.hpp"
+#include "cleanpath/core/error.hpp"
 #include "support/test_support.hpp"
 
 using namespace cleanpath;
@@ -118,4 +119,18 @@ TEST(Cli, FailedConvertLeavesNoOutput) {
   EXPECT_EQ(unk.exit_code, 2);
   EXPECT_NE(unk.err.find("unknown file extension '.las'"), std::string::npos) << unk.err;
   EXPECT_TRUE(out.entries().empty());
+}
+
+TEST(ReadCloud, MeshSamplingErrorsNameTheMeshFile) {
+  test::TempDir dir;
+  // Three collinear vertices: a mesh of zero area cannot be sampled.
+  test::write_bytes(dir / "flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+  ReadOptions o;
+  o.units = Units::mm;
+  try {
+    read_cloud(dir / "flat.obj", o);
+    FAIL() << "zero-area mesh accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("flat.obj"), std::string::npos) << e.what();
+  }
 }
