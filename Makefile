@@ -24,10 +24,11 @@ demo: build
 test: build
 	@ctest --preset $(PRESET) -j $(JOBS)
 
-bench: PRESET = release
-bench: build
+# Side-by-side benchmarks against PCL and Open3D (installs the peers; see BENCHMARK.md).
+bench:
 	@scripts/install-deps --peers
-	@bench/peers/run-all
+	@bench/peers/io
+	@bench/peers/preprocess
 
 clean:
 	rm -rf build

@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
     double best_r = 1e30, best_w = 1e30;
     std::size_t n = 0;
     for (int rep = 0; rep < 3; ++rep) {
-      pcl::PointCloud<pcl::PointXYZ> cloud;
+      pcl::PointCloud<pcl::PointNormal> cloud;  // our files carry normals: read them too
       auto t0 = std::chrono::steady_clock::now();
       const int rc = ply ? pcl::io::loadPLYFile(f, cloud) : pcl::io::loadPCDFile(f, cloud);
       auto t1 = std::chrono::steady_clock::now();

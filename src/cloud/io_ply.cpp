@@ -536,6 +536,13 @@ struct Reader {
     const bool xyz_only = !layout.normals() && !layout.colors() && layout.intensity < 0;
     const bool packed =
         xyz_f32 && xyz_only && rec == 12 && off[xi(0)] == 0 && off[xi(1)] == 4 && off[xi(2)] == 8;
+    // x y z nx ny nz float32 native order, nothing else: the layout cleanpath and most scanners write.
+    const auto ni = [&](int k) { return static_cast<std::size_t>(layout.normal[k]); };
+    const bool packed_normals =
+        xyz_f32 && layout.normals() && !layout.colors() && layout.intensity < 0 && rec == 24 &&
+        off[xi(0)] == 0 && off[xi(1)] == 4 && off[xi(2)] == 8 && P[ni(0)].type == Scalar::f32 &&
+        P[ni(1)].type == Scalar::f32 && P[ni(2)].type == Scalar::f32 && off[ni(0)] == 12 &&
+        off[ni(1)] == 16 && off[ni(2)] == 20;
     const char* base = bytes.data() + pos;
     const std::size_t chunks = chunk_count(n, kChunk);
     std::vector<std::size_t> bad(chunks, 0);
@@ -545,6 +552,12 @@ struct Reader {
             const std::size_t b = c * kChunk, end = std::min(n, b + kChunk);
             if (packed) {
               std::memcpy(static_cast<void*>(cloud.positions.data() + b), base + b * 12, (end - b) * 12);
+            } else if (packed_normals) {
+              for (std::size_t i = b; i < end; ++i) {
+                const char* p = base + i * 24;
+                std::memcpy(static_cast<void*>(cloud.positions[i].data()), p, 12);
+                std::memcpy(static_cast<void*>(cloud.normals[i].data()), p + 12, 12);
+              }
             } else if (xyz_f32 && xyz_only) {
               for (std::size_t i = b; i < end; ++i) {
                 const char* p = base + i * rec;
