@@ -233,9 +233,12 @@ Frame align(const PointCloud& cloud, const AlignParams& params) {
       if (c == 3 && best_score < 0.25 * params.max_revolution_rms_ratio) break;
       const RevolutionFit fit = align_detail::fit_revolution(few, starts[c], Eigen::Vector3d::Zero(), screen);
       const bool radome = fit.base_to_max_radius >= 0.8;
-      const double score = fit.trimmed_rms_mm / std::max(fit.mean_radius_mm, 1e-9) + (radome ? 0.0 : 1.0);
-      log::debug("align: start {}: axis {} rms {:.4g} mm, base/max radius {:.3f}", c, vec_text(fit.axis),
-                 fit.rms_mm, fit.base_to_max_radius);
+      // A clean planar rim perpendicular to the axis (rim_points > 0) decides between axes that fit
+      // a near-spherical dome equally well (every axis through a sphere's centre does).
+      const double score = fit.trimmed_rms_mm / std::max(fit.mean_radius_mm, 1e-9) + (radome ? 0.0 : 1.0) +
+                           (fit.rim_points > 0 ? 0.0 : 0.5 * params.max_revolution_rms_ratio);
+      log::debug("align: start {}: axis {} rms {:.4g} mm, base/max radius {:.3f}, rim {}", c, vec_text(fit.axis),
+                 fit.rms_mm, fit.base_to_max_radius, fit.rim_points);
       if (!have || score < best_score) {
         best = fit;
         best_score = score;

@@ -416,7 +416,12 @@ RevolutionFit fit_revolution(const std::vector<Eigen::Vector3d>& pts, const Eige
   } else {
     base_h = quantile(h, 0.001);
   }
-  const double top_h = quantile(h, 0.999);
+  // The apex: the highest point that lies on the fitted surface (a pointed tip has few points,
+  // so a quantile would cut it; off-surface outliers are excluded by their distance).
+  const double on_surface = 4.0 * fit.trimmed_rms_mm + 1e-3 * fit.mean_radius_mm;
+  double top_h = base_h;
+  for (std::size_t i = 0; i < n; ++i)
+    if (dist[i] <= on_surface) top_h = std::max(top_h, h[i]);
   fit.height = std::max(0.0, top_h - base_h);
   fit.axis = sign * b.a;
   fit.origin = b.p + fit.axis * base_h;
