@@ -23,6 +23,7 @@
 #include <fmt/format.h>
 
 #include "cleanpath/cloud/io.hpp"
+#include "cleanpath/core/random.hpp"
 #include "cleanpath/core/error.hpp"
 
 namespace cleanpath {
@@ -31,19 +32,13 @@ namespace {
 constexpr double kMaxSamples = 1e9;  // 24 GB of positions + normals: beyond any workstation
 constexpr std::size_t kGrain = 1 << 14;
 
-std::uint64_t splitmix(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ull;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
 
 /// A short SplitMix64 stream for one sample.
 struct Stream {
   std::uint64_t state;
   double uniform() {  // [0, 1), 53 random bits
     state += 0x9e3779b97f4a7c15ull;
-    return static_cast<double>(splitmix(state) >> 11) * 0x1.0p-53;
+    return unit_double(splitmix64(state));
   }
 };
 
@@ -131,11 +126,11 @@ PointCloud sample_mesh(const PointCloud& mesh, const MeshSampleParams& params) {
   const bool col = mesh.has_colors(), inten = mesh.has_intensity();
   if (col) out.colors.resize(n);
   if (inten) out.intensity.resize(n);
-  const std::uint64_t key = splitmix(params.seed ^ 0x6a09e667f3bcc909ull);
+  const std::uint64_t key = splitmix64(params.seed ^ 0x6a09e667f3bcc909ull);
 
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const auto& r) {
     for (std::size_t k = r.begin(); k < r.end(); ++k) {
-      Stream rng{splitmix(key ^ splitmix(static_cast<std::uint64_t>(k)))};
+      Stream rng{splitmix64(key ^ splitmix64(static_cast<std::uint64_t>(k)))};
       const std::size_t slot =
           std::min(static_cast<std::size_t>(rng.uniform() * static_cast<double>(table.size())), table.size() - 1);
       const AliasEntry& e = table[slot];

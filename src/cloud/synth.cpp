@@ -3,6 +3,7 @@
 // seed, stream, index): every point's numbers depend only on its index, so the output is the same
 // byte for byte whatever the thread count or partition.
 #include "cleanpath/cloud/synth.hpp"
+#include "cleanpath/core/random.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -36,18 +37,12 @@ constexpr double kStandFraction = 0.05;    ///< stand points, as a fraction of `
 // ---- Counter-based random numbers ------------------------------------------------------------
 enum Stream : std::uint64_t { surface = 1, noise, hole, box, flying, stand, pose_rng };
 
-std::uint64_t splitmix(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 struct Rng {
   std::uint64_t seed;
   /// Uniform in [0, 1), 53 bits, for draw `k` of item `index` in `stream`.
   double uniform(Stream s, std::uint64_t index, std::uint64_t k) const {
-    const std::uint64_t h = splitmix(splitmix(splitmix(seed ^ (s * 0xd1b54a32d192ed03ULL)) ^ index) ^ k);
+    const std::uint64_t h = splitmix64(splitmix64(splitmix64(seed ^ (s * 0xd1b54a32d192ed03ULL)) ^ index) ^ k);
     return static_cast<double>(h >> 11) * 0x1.0p-53;
   }
   /// Standard normal (Box-Muller on draws 2k, 2k+1).
