@@ -62,3 +62,12 @@ TEST(Demo, BadJobOverrideFailsCleanly) {
   EXPECT_NE(r.err.find("segment.h_mm"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
+
+TEST(Demo, SameBytesWithOneAndTwoThreads) {
+  test::TempDir dir;
+  for (const char* t : {"1", "2"})
+    ASSERT_EQ(test::run_cli({"-q", "--threads", t, "demo", "-o", (dir / t).string(), "--points", "60000"}).exit_code, 0);
+  for (const char* f : {"scan.ply", "filtered.ply", "align.json", "aligned.ply", "slices.ply", "slices.csv",
+                        "unfolded.png"})
+    EXPECT_EQ(test::read_bytes(dir / "1" / f), test::read_bytes(dir / "2" / f)) << f;
+}
