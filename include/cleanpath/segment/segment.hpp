@@ -87,7 +87,7 @@ struct Slice {
   int layer = 0;
   int sector = 0;                                      ///< first sector of the slice (0-based)
   std::vector<std::uint32_t> points;                   ///< indices into the input cloud, ascending
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< mean of the points (paper eq. 12)
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< mean of the points (paper eq. 13)
   double area_mm2 = 0;                  ///< surface area of the patch from the measured profile
   double angle_min = 0, angle_max = 0;  ///< azimuth range (rad), 0 <= angle_min < 2 pi, angle_max > angle_min
                                         ///< (may exceed 2 pi when merged across 0)
