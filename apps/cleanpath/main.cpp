@@ -1,5 +1,6 @@
 // cleanpath: from a raw radome scan to a laser-cleaning robot program. This file only parses the
 // global flags, dispatches to the subcommand and turns errors into one line and exit code 2.
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -111,6 +112,23 @@ int main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand(spec.name, spec.summary);
     sub->option_defaults()->always_capture_default();
     runs[sub] = spec.setup(*sub);
+  }
+
+  // Name an unknown command plainly (CLI11 would only say that a subcommand is required).
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--threads") {
+      ++i;
+      continue;
+    }
+    if (arg.empty() || arg[0] == '-') continue;
+    if (std::none_of(specs.begin(), specs.end(), [&](const auto& c) { return c.name == arg; })) {
+      std::string names;
+      for (const auto& c : specs) names += (names.empty() ? "" : ", ") + c.name;
+      std::fprintf(stderr, "cleanpath: error: unknown command '%s' (commands: %s)\n", arg.c_str(), names.c_str());
+      return kExitError;
+    }
+    break;
   }
 
   try {

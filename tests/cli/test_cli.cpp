@@ -53,6 +53,13 @@ TEST(Cli, UsageErrorsAreOneLineAndExitTwo) {
   }
 }
 
+TEST(Cli, UnknownCommandIsNamed) {
+  const auto r = run_cli({"--threads", "2", "fliter", "a.ply"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("unknown command 'fliter'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("filter"), std::string::npos) << r.err;
+}
+
 TEST(Cli, InfoReportsCountsBoxAndSpacing) {
   test::TempDir dir;
   write_cloud(dir / "grid.ply", grid_cloud());
