@@ -13,6 +13,7 @@ target_compile_definitions(cleanpath_test_support PUBLIC
 
 # One GoogleTest executable per tests/<stage>/test_*.cpp, mirroring the stages.
 file(GLOB_RECURSE CLEANPATH_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp")
+list(FILTER CLEANPATH_TEST_SOURCES EXCLUDE REGEX "/support/")  # the helper library, not a test
 foreach(src IN LISTS CLEANPATH_TEST_SOURCES)
   get_filename_component(stage "${src}" DIRECTORY)
   get_filename_component(stage "${stage}" NAME)
