@@ -39,6 +39,7 @@
 #include <fmt/format.h>
 
 #include "cleanpath/cloud/io.hpp"
+#include "core/memory.hpp"
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/file.hpp"
 #include "cleanpath/core/parallel.hpp"
@@ -90,25 +91,7 @@ struct Plan {
 };
 
 // ---- memory ------------------------------------------------------------------------------------
-// First-touch page faults of fresh 4 KiB pages cost more than decoding itself (measured: writing a
-// fresh 240 MB array took 0.7 s CPU with 4 KiB pages, 0.05 s with 2 MiB pages). So large output
-// buffers are advised to transparent huge pages before they are first written. A hint only: where
-// the kernel does not support it nothing changes.
-void advise_huge_pages(const void* p, std::size_t bytes) {
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  if (bytes < 4 * kHuge) return;
-  const std::uintptr_t a = reinterpret_cast<std::uintptr_t>(p);
-  const std::uintptr_t b = (a + kHuge - 1) & ~(kHuge - 1), e = (a + bytes) & ~(kHuge - 1);
-  if (e > b) ::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
-}
-
-/// v.resize(n), with the new storage advised to huge pages before it is touched.
-template <typename T>
-void resize_fresh(std::vector<T>& v, std::size_t n) {
-  v.reserve(n);
-  advise_huge_pages(v.data(), n * sizeof(T));
-  v.resize(n);
-}
+// advise_huge_pages / resize_fresh: core/memory.hpp.
 
 /// Map the page tables of a region of a mapped file in one call instead of one fault per page.
 void prefault(const void* p, std::size_t bytes) {

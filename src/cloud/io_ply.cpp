@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "cleanpath/cloud/io.hpp"
+#include "core/memory.hpp"
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/file.hpp"
 #include "cleanpath/core/parallel.hpp"
@@ -274,22 +275,6 @@ std::uint8_t to_color(double v, Scalar t) {
     default:
       return static_cast<std::uint8_t>(std::min(std::round(v), 255.0));
   }
-}
-
-/// Sizes `v` to `n` elements. Large arrays are first advised to use transparent huge pages: filling
-/// fresh memory is dominated by page faults, and 2 MB pages cut them 512-fold (a hint only; the
-/// kernel may ignore it). The advice is given before resize() first touches the pages.
-template <class T>
-void resize_fresh(std::vector<T>& v, std::size_t n) {
-  v.reserve(n);
-  const std::size_t bytes = n * sizeof(T);
-  if (bytes >= (std::size_t{8} << 20)) {
-    const auto page = std::uintptr_t{4096};
-    const auto b = (reinterpret_cast<std::uintptr_t>(v.data()) + page - 1) & ~(page - 1);
-    const auto e = (reinterpret_cast<std::uintptr_t>(v.data()) + bytes) & ~(page - 1);
-    if (e > b) ::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
-  }
-  v.resize(n);
 }
 
 /// Allocates the attributes the layout provides for `n` points (n checked against the file size).
