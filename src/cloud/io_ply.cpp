@@ -182,7 +182,8 @@ void with_type(Scalar t, bool swap, F&& f) {
 bool finite_bits(const Eigen::Vector3f& v) {
   // Exponent all ones = NaN or Inf. Bit test (not std::isfinite) so it vectorises.
   const auto e = [](float f) { return (std::bit_cast<std::uint32_t>(f) & 0x7f800000u) != 0x7f800000u; };
-  return e(v.x()) & e(v.y()) & e(v.z());
+  const bool x = e(v.x()), y = e(v.y()), z = e(v.z());
+  return x & y & z;
 }
 
 bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
