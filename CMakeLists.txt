@@ -36,13 +36,15 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(CLI11 QUIET CONFIG)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
-# OpenCV: only core/imgproc/imgcodecs (Debian's per-module -dev packages ship no CMake config; the
-# libopencv-dev meta package that does would pull in all of OpenCV).
+# OpenCV: only core/imgproc (Debian's per-module -dev packages ship no CMake config; the
+# libopencv-dev meta package that does would pull in all of OpenCV). Not imgcodecs: it links 139
+# shared libraries (GDAL, poppler, x265, ...) into every process; PNGs are core/png's, on zlib.
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(m core imgproc imgcodecs)
+foreach(m core imgproc)
   find_library(OPENCV_${m}_LIBRARY opencv_${m} REQUIRED)
   list(APPEND OPENCV_LIBS ${OPENCV_${m}_LIBRARY})
 endforeach()
@@ -68,7 +70,7 @@ target_include_directories(cleanpath PUBLIC "${PROJECT_SOURCE_DIR}/include"
 # under C++20) are not ours to fix and must not fail -Werror builds.
 target_include_directories(cleanpath SYSTEM PRIVATE ${NANOFLANN_INCLUDE_DIR} ${OPENCV_INCLUDE_DIR})
 target_link_libraries(cleanpath PUBLIC Eigen3::Eigen TBB::tbb fmt::fmt spdlog::spdlog
-  nlohmann_json::nlohmann_json yaml-cpp PRIVATE ${OPENCV_LIBS} cleanpath_warnings)
+  nlohmann_json::nlohmann_json yaml-cpp PRIVATE ${OPENCV_LIBS} ZLIB::ZLIB cleanpath_warnings)
 target_compile_definitions(cleanpath PUBLIC CLEANPATH_VERSION="${PROJECT_VERSION}"
   SPDLOG_FMT_EXTERNAL)
 

@@ -4,7 +4,7 @@ include(GoogleTest)
 # Shared test helpers (paths to ../shared, temp dirs, running the CLI).
 add_library(cleanpath_test_support STATIC support/test_support.cpp)
 target_include_directories(cleanpath_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(cleanpath_test_support PUBLIC cleanpath GTest::gtest cleanpath_warnings)
+target_link_libraries(cleanpath_test_support PUBLIC cleanpath GTest::gtest ZLIB::ZLIB cleanpath_warnings)
 target_compile_definitions(cleanpath_test_support PUBLIC
   CLEANPATH_SHARED_DIR="${CLEANPATH_SHARED_DIR}"
   CLEANPATH_CLI="$<TARGET_FILE:cleanpath_cli>"

@@ -10,6 +10,7 @@
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/file.hpp"
+#include "cleanpath/core/png.hpp"
 #include "cleanpath/segment/slices_io.hpp"
 #include "segment/opencv.hpp"
 
@@ -185,10 +186,8 @@ PreviewImage render_preview(const nlohmann::json& plan, const ReportCloud& cloud
 
 std::vector<std::uint8_t> preview_png(const nlohmann::json& plan, const ReportCloud& cloud,
                                       const PreviewOptions& options) {
-  std::vector<std::uint8_t> png;
-  if (!cv::imencode(".png", draw_preview(plan, cloud, options), png))
-    fail("report: PNG encoding of the preview failed");
-  return png;
+  const PreviewImage img = render_preview(plan, cloud, options);
+  return encode_png(img.rgb.data(), img.width, img.height, 3, static_cast<std::size_t>(img.width) * 3);
 }
 
 void write_preview_png(const std::filesystem::path& out, const nlohmann::json& plan, const ReportCloud& cloud,

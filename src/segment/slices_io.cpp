@@ -8,6 +8,7 @@
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/file.hpp"
+#include "cleanpath/core/png.hpp"
 #include "cleanpath/segment/layers.hpp"
 #include "cleanpath/segment/projection.hpp"
 #include "segment/opencv.hpp"
@@ -221,9 +222,9 @@ std::vector<std::uint8_t> unfolded_png(const PointCloud& cloud, const Slices& sl
   const cv::Size ts = cv::getTextSize(title, font, 0.5, 1, &base);
   cv::putText(img, title, cv::Point(ml + PW - ts.width, mt - 10), font, 0.5, ink, 1, cv::LINE_AA);
 
-  std::vector<std::uint8_t> png;
-  if (!cv::imencode(".png", img, png)) fail("segment: PNG encoding of the unfolded map failed");
-  return png;
+  cv::Mat rgb;
+  cv::cvtColor(img, rgb, cv::COLOR_BGR2RGB);
+  return encode_png(rgb.data, rgb.cols, rgb.rows, 3, rgb.step);
 }
 
 void write_unfolded_png(const std::filesystem::path& path, const PointCloud& cloud, const Slices& slices,
