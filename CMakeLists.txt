@@ -96,6 +96,9 @@ add_custom_command(OUTPUT "${CLEANPATH_VIEWER_OUT}/viewer_assets.cpp" "${CLEANPA
           ${CLEANPATH_VIEWER_SOURCES}
   WORKING_DIRECTORY "${CLEANPATH_VIEWER_DIR}" COMMENT "viewer: bundle" VERBATIM)
 target_sources(cleanpath PRIVATE "${CLEANPATH_VIEWER_OUT}/viewer_assets.cpp")
+# One long literal per asset (clang's -Woverlength-strings; every compiler we use takes it).
+set_source_files_properties("${CLEANPATH_VIEWER_OUT}/viewer_assets.cpp" PROPERTIES COMPILE_OPTIONS
+  "$<$<CXX_COMPILER_ID:Clang>:-Wno-overlength-strings>")
 
 # The CLI: one file per subcommand, each registering itself.
 file(GLOB CLEANPATH_APP_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/apps/cleanpath/*.cpp")

@@ -90,8 +90,9 @@ struct FileInfo {
 
 class KrlChecker {
  public:
-  KrlChecker(const std::vector<const Source*>& files, const CheckProgramParams& p, Problems& out)
-      : p_(p), out_(out) {
+  // The params are RAPID's (module size, quaternion norm): KRL has neither, so none apply here.
+  KrlChecker(const std::vector<const Source*>& files, const CheckProgramParams& /*params*/, Problems& out)
+      : out_(out) {
     for (const Source* s : files) {
       FileInfo f;
       f.src = s;
@@ -344,7 +345,6 @@ class KrlChecker {
     if (!seen_unit) problem(s, 1, f.is_dat ? "no DEFDAT" : "no DEF");
   }
 
-  const CheckProgramParams& p_;
   Problems& out_;
   std::vector<FileInfo> files_;
   std::set<std::string> defs_, global_;

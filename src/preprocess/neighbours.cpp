@@ -32,6 +32,11 @@ constexpr std::uint32_t kNoIndex = std::numeric_limits<std::uint32_t>::max();
 constexpr double kTargetPerCell = 8.0;
 /// Largest block half-width (in cells) a batch kNN query tries before the k-d tree.
 constexpr std::int64_t kMaxRing = 4;
+/// With a k hint, the cell edge as a multiple of the median k-th neighbour distance: measured best
+/// on voxelised radome scans for k = 50 (1-thread SOR time vs cell edge, in units of that
+/// distance: 0.83 -> 1.00, 0.99 -> 0.92, 1.06 -> 0.83, 1.13 -> 0.84, 1.21 -> 0.88). Near 1, most
+/// queries are answered by the 3^3-cell block around their cell, the rest by the 5^3 one.
+constexpr double kCellPerKth = 1.1;
 
 /// The engine's order: by squared distance, ties by index. A functor, so sorts inline it.
 struct NbLess {
@@ -182,6 +187,9 @@ struct NeighbourIndex::Impl {
   double eps = 0;                      // absolute slack of the "strictly inside the block" test
   std::vector<std::uint64_t> keys;     // occupied cells, ascending
   std::vector<std::uint32_t> start;    // keys.size() + 1 offsets into pos / idx
+  // row_begin[y + ny * z] = the first index into keys of row (y, z) (ny * nz + 1 entries), so a
+  // block's rows are found without a search; empty when the grid has too many rows for a table.
+  std::vector<std::uint32_t> row_begin;
   detail::HugeVector<float> pos;        // positions in cell order (3 per point)
   detail::HugeVector<std::uint32_t> idx;  // original index of each slot
   // Scratch of build_grid(), released when the constructor is done.
@@ -195,7 +203,7 @@ struct NeighbourIndex::Impl {
   const Tree& get_tree() const {
     std::call_once(tree_once, [this] {
       adaptor = std::make_unique<TreeAdaptor>(TreeAdaptor{xyz.data(), n});
-      tree = std::make_unique<Tree>(3, *adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+      tree = std::make_unique<Tree>(3, *adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(32));
     });
     return *tree;
   }
@@ -241,6 +249,7 @@ struct NeighbourIndex::Impl {
         start.push_back(static_cast<std::uint32_t>(i));
       }
     start.push_back(static_cast<std::uint32_t>(n));
+    build_rows();
     pos.resize(3 * n);
     idx.resize(n);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 8192), [&](const auto& r) {
@@ -249,6 +258,51 @@ struct NeighbourIndex::Impl {
     });
     std::copy(order.begin(), order.end(), idx.begin());
     return true;
+  }
+
+  void build_rows() {
+    row_begin.clear();
+    const double rows = static_cast<double>(ny) * static_cast<double>(nz);
+    if (rows > std::max(double{1 << 20}, 4.0 * static_cast<double>(keys.size()))) return;
+    const auto R = static_cast<std::uint64_t>(ny * nz);
+    row_begin.resize(R + 1);
+    std::size_t i = 0;
+    const auto unx = static_cast<std::uint64_t>(nx);
+    for (std::uint64_t r = 0; r <= R; ++r) {
+      while (i < keys.size() && keys[i] / unx < r) ++i;
+      row_begin[r] = static_cast<std::uint32_t>(i);
+    }
+  }
+
+  /// The median, over up to 257 evenly strided points, of the distance to their k-th nearest
+  /// other point, found exactly on the grid (points whose 9^3-cell block cannot answer are
+  /// skipped: isolated points do not size the cells). 0 when no sample is answered.
+  double median_kth_distance(std::size_t k) const {
+    const std::size_t samples = std::min<std::size_t>(n, 257);
+    std::vector<double> kth;
+    Scratch s;
+    for (std::size_t j = 0; j < samples; ++j) {
+      const std::size_t t = j * n / samples;  // a slot: cell order, so spread over the cells
+      const double qx = pos[3 * t], qy = pos[3 * t + 1], qz = pos[3 * t + 2];
+      const std::int64_t cx = cell_of(qx, ox, nx), cy = cell_of(qy, oy, ny), cz = cell_of(qz, oz, nz);
+      for (std::int64_t w = 1; w <= kMaxRing; ++w) {
+        gather(cx, cy, cz, w, s);
+        if (s.x.size() < k + 1) continue;
+        distances(qx, qy, qz, s);
+        std::vector<double> d(s.d2.begin(), s.d2.begin() + static_cast<std::ptrdiff_t>(s.x.size()));
+        std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());  // d[0] is q
+        const double r = std::sqrt(d[k]);
+        const double bound = inside_bound(qx, qy, qz, cx, cy, cz, w);
+        if (r < bound - eps) {
+          kth.push_back(r);
+          break;
+        }
+      }
+    }
+    if (kth.empty()) return 0;
+    const auto mid = kth.begin() + static_cast<std::ptrdiff_t>(kth.size() / 2);
+    std::nth_element(kth.begin(), mid, kth.end());
+    return *mid;
   }
 
   void cell_coords(std::uint64_t key, std::int64_t& cx, std::int64_t& cy, std::int64_t& cz) const {
@@ -271,6 +325,24 @@ struct NeighbourIndex::Impl {
     const std::int64_t x0 = std::max<std::int64_t>(0, cx - wx), x1 = std::min(nx - 1, cx + wx);
     const std::int64_t y0 = std::max<std::int64_t>(0, cy - wy), y1 = std::min(ny - 1, cy + wy);
     const std::int64_t z0 = std::max<std::int64_t>(0, cz - wz), z1 = std::min(nz - 1, cz + wz);
+    if (!row_begin.empty()) {
+      const std::uint64_t* kd = keys.data();
+      for (std::int64_t z = z0; z <= z1; ++z)
+        for (std::int64_t y = y0; y <= y1; ++y) {
+          const auto r = static_cast<std::size_t>(y + ny * z);
+          std::size_t a = row_begin[r];
+          const std::size_t e = row_begin[r + 1];
+          if (a == e) continue;
+          const auto base = static_cast<std::uint64_t>(nx) * r;
+          const std::uint64_t k0 = base + static_cast<std::uint64_t>(x0), k1 = base + static_cast<std::uint64_t>(x1);
+          if (e - a > 16) a = static_cast<std::size_t>(std::lower_bound(kd + a, kd + e, k0) - kd);
+          else while (a < e && kd[a] < k0) ++a;
+          std::size_t b = a;
+          while (b < e && kd[b] <= k1) ++b;
+          if (b > a) f(start[a], start[b]);
+        }
+      return;
+    }
     auto it = keys.begin();
     for (std::int64_t z = z0; z <= z1; ++z)
       for (std::int64_t y = y0; y <= y1; ++y) {
@@ -356,7 +428,7 @@ struct NeighbourIndex::Impl {
     const std::uint32_t* id = s.id.data();
     double t2 = 0;
     for (std::size_t j = 0; j < m; ++j) {
-      const double v = (pd[j] <= prev_kth2) & (id[j] != self) ? d2s[j] : 0.0;
+      const double v = ((pd[j] <= prev_kth2) & (id[j] != self)) ? d2s[j] : 0.0;
       t2 = v > t2 ? v : t2;
     }
     return t2;
@@ -621,6 +693,16 @@ NeighbourIndex::NeighbourIndex(const PointCloud& cloud, const NeighbourIndexPara
         dim = std::clamp(est, 0.5, 3.0);
       }
       prev_c = m.cell, prev_m = cur_m;
+    }
+  }
+  if (automatic && emax > 0 && params.k_hint > 0 && params.k_hint < n) {
+    // Size the cells for the batch kNN to come: its cost is lowest when a 5^3-cell block's bound
+    // (>= 2 cells from the query) clears the typical k-th distance with some margin.
+    const double rk = m.median_kth_distance(params.k_hint);
+    if (rk > 0) {
+      // Only ever larger cells: for small k the per-cell overhead favours the ~8 points per cell.
+      const double want = kCellPerKth * rk;
+      if (want > 1.05 * m.cell) build(want);
     }
   }
   m.build_keys = {}, m.build_keys2 = {};

@@ -54,7 +54,9 @@ namespace {
 /// keep[i] = d̄_i <= T (T = μ + k·σ; remove d̄_i > T); returns the number removed.
 std::size_t keep_mask(const PointCloud& cloud, const OutlierRemovalParams& params,
                       std::vector<std::uint8_t>& keep) {
-  const NeighbourIndex index(cloud);
+  NeighbourIndexParams ip;
+  ip.k_hint = static_cast<std::size_t>(params.k);
+  const NeighbourIndex index(cloud, ip);
   const OutlierStats st = outlier_statistics(cloud, index, params);
   keep.resize(cloud.size());
   std::size_t gone = 0;

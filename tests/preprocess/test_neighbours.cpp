@@ -55,6 +55,26 @@ TEST(Neighbours, AnyCellSizeGivesTheSameExactAnswer) {
   for (double cell : {0.05, 1.0, 7.0, 1000.0}) expect_knn_matches_brute_force(c, 20, cell);
 }
 
+TEST(Neighbours, AKHintGrowsTheCellsForLargeKNeverChangesTheAnswer) {
+  // k = 50 on a shell: the hint sizes the cells from the sampled k-th distance (larger than the
+  // default ~8 points per cell); the answers stay the brute force's, for every k.
+  const PointCloud c = shell_cloud(3000, 30, 5);
+  const NeighbourIndex plain(c);
+  NeighbourIndexParams p;
+  p.k_hint = 50;
+  const NeighbourIndex hinted(c, p);
+  EXPECT_GT(hinted.cell_mm(), 1.05 * plain.cell_mm());
+  p.k_hint = 2;  // small k: never smaller cells than the default
+  EXPECT_EQ(NeighbourIndex(c, p).cell_mm(), plain.cell_mm());
+  for (std::size_t k : {1, 20, 50}) {
+    const auto got = batch_knn(hinted, k);
+    std::size_t bad = 0;
+    for (std::size_t i = 0; i < c.size(); ++i)
+      if (got[i] != bf_knn(c, c.positions[i].cast<double>(), k, i)) ++bad;
+    EXPECT_EQ(bad, 0u) << "k = " << k << ", cell " << hinted.cell_mm();
+  }
+}
+
 TEST(Neighbours, DistanceOnlyBatchMatchesBruteForce) {
   for (const PointCloud& c : {shell_cloud(1200, 40, 23), lattice_cloud(8, 2)}) {
     const NeighbourIndex index(c);
