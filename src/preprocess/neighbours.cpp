@@ -465,6 +465,61 @@ struct NeighbourIndex::Impl {
     return c;
   }
 
+  /// distances() fused with the first selection: also compacts the d2 values <= g into
+  /// s.dbuf[0, result) (in candidate order; the query itself, at 0, included). One pass instead of
+  /// distances + counting + compaction when the guess g holds. Same d2 formula, same values.
+  static std::size_t distances_within(double qx, double qy, double qz, double g, Scratch& s) {
+    const std::size_t m = s.x.size();
+    if (s.d2.size() < m) s.d2.resize(m);
+    if (s.dbuf.size() < m + kSortWidth) s.dbuf.resize(m + kSortWidth);
+    const double* x = s.x.data();
+    const double* y = s.y.data();
+    const double* z = s.z.data();
+    double* d2s = s.d2.data();
+    double* out = s.dbuf.data();
+    std::size_t cnt = 0, j = 0;
+#if defined(__SSE2__)
+    const __m128d QX = _mm_set1_pd(qx), QY = _mm_set1_pd(qy), QZ = _mm_set1_pd(qz), G = _mm_set1_pd(g);
+    for (; j + 2 <= m; j += 2) {
+      const __m128d dx = _mm_sub_pd(_mm_loadu_pd(x + j), QX), dy = _mm_sub_pd(_mm_loadu_pd(y + j), QY),
+                    dz = _mm_sub_pd(_mm_loadu_pd(z + j), QZ);
+      // (dx*dx + dy*dy) + dz*dz: dist2()'s order of operations, so the very same values.
+      const __m128d d = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
+      _mm_storeu_pd(d2s + j, d);
+      const int mask = _mm_movemask_pd(_mm_cmple_pd(d, G));
+      _mm_storel_pd(out + cnt, d);
+      cnt += static_cast<std::size_t>(mask & 1);
+      _mm_storeh_pd(out + cnt, d);
+      cnt += static_cast<std::size_t>(mask >> 1);
+    }
+#endif
+    for (; j < m; ++j) {
+      const double v = dist2(x[j], y[j], z[j], qx, qy, qz);
+      d2s[j] = v;
+      out[cnt] = v;
+      cnt += v <= g ? 1 : 0;
+    }
+    return cnt;
+  }
+
+  /// Sorts the cnt (>= 1) values compacted into s.dbuf[0, cnt) (the query's own 0 among them) and
+  /// returns min(cnt - 1, k): then s.dbuf[1, 1 + result) are the smallest d2 of the others.
+  static std::size_t finish_dist(std::size_t k, std::size_t cnt, Scratch& s) {
+    double* buf = s.dbuf.data();
+    if (cnt <= kSortWidth) {
+      // The usual case: a branch-free network sort of the few survivors.
+      for (std::size_t j = cnt; j < kSortWidth; ++j) buf[j] = kInf;
+      bitonic_sort<kSortWidth>(buf);
+    } else {
+      if (cnt > k + 1) {
+        std::nth_element(buf, buf + k + 1, buf + cnt);
+        cnt = k + 1;
+      }
+      std::sort(buf, buf + cnt);
+    }
+    return std::min(cnt - 1, k);
+  }
+
   /// As select(), distances only: s.dbuf[1, 1 + result) = the min(k, found) smallest d2 of the
   /// other candidates, ascending. The query itself is kept in the selection (it is a candidate at
   /// d2 = 0, so after sorting s.dbuf[0] == 0) and skipped by starting at 1: dropping one zero
@@ -479,18 +534,7 @@ struct NeighbourIndex::Impl {
       buf[cnt] = d2s[j];
       cnt += d2s[j] <= t2 ? 1 : 0;
     }
-    if (cnt <= kSortWidth) {
-      // The usual case: a branch-free network sort of the few survivors.
-      for (std::size_t j = cnt; j < kSortWidth; ++j) buf[j] = kInf;
-      bitonic_sort<kSortWidth>(buf);
-    } else {
-      if (cnt > k + 1) {
-        std::nth_element(buf, buf + k + 1, buf + cnt);
-        cnt = k + 1;
-      }
-      std::sort(buf, buf + cnt);
-    }
-    return std::min(cnt - 1, k);
+    return finish_dist(k, cnt, s);
   }
 
   /// Batch kNN; DistOnly: the visitor gets the ascending dist2 values only (no indices).
@@ -541,19 +585,28 @@ struct NeighbourIndex::Impl {
             // An accepted answer lies strictly inside the block: nothing beyond `bound` counts.
             const double bound = inside_bound(qx, qy, qz, cx, cy, cz, w);
             const double tb = bound == kInf ? kInf : slack(bound * bound);
-            distances(qx, qy, qz, s);
             // The selection threshold t2 must leave at least k other candidates (then q's k
             // nearest all have d2 <= t2). Try a little above the last accepted query's k-th
             // distance (the density varies slowly), checked by counting; else the bound of the
             // previous answer in this block; else the block bound itself.
             double t2 = tb;
+            std::size_t within = 0;  // > 0: the values <= t2 are already in s.dbuf (DistOnly)
             if (have_guess && k > 0) {
               const double g = std::min(tb, guess_kth2 * kGuessFactor);
-              if (count_within(s, g) >= k + 1) t2 = g;
+              std::size_t c;
+              if constexpr (DistOnly) {
+                c = distances_within(qx, qy, qz, g, s);
+              } else {
+                distances(qx, qy, qz, s);
+                c = count_within(s, g);
+              }
+              if (c >= k + 1) t2 = g, within = c;
               else if (have_prev) t2 = std::min(tb, prev_set_threshold(s, idx[t], prev_kth2));
+            } else {
+              distances(qx, qy, qz, s);
             }
             std::size_t got;
-            if constexpr (DistOnly) got = select_dist(k, t2, s);
+            if constexpr (DistOnly) got = within > 0 ? finish_dist(k, within, s) : select_dist(k, t2, s);
             else got = select(idx[t], k, t2, s);
             const double kth = k == 0 ? 0.0 : DistOnly ? s.dbuf[k] : s.buf[k - 1].dist2;
             const bool ok = got == k && (bound == kInf || std::sqrt(kth) < bound - eps);

@@ -14,7 +14,8 @@
 //
 // Selection (the hot loop): a query's squared distances to all block candidates are computed at
 // once; a threshold t2 is tried first (1.2 x the previous answer's k-th d2) and accepted only if
-// counting shows >= k other candidates within it, else the largest d2 over the previous answer's
+// >= k other candidates fall within it (for the distance-only batch counted and compacted in the
+// same SSE2 pass that computes the distances), else the largest d2 over the previous answer's
 // set in the same block (>= k points by construction), else the block bound. Only the candidates
 // within t2 are then sorted: for the distance-only batch, when they are at most 64, by a
 // branch-free SSE2 bitonic network (otherwise nth_element + sort). All thresholds compare the very
