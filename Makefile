@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 BUILD := build/$(PRESET)
 DEMO_OUT ?= out/demo
 
-.PHONY: all deps configure build demo test test-asan fuzz-smoke bench clean
+.PHONY: all deps configure build demo test asan-build test-asan fuzz-smoke bench clean
 
 all: build
 
@@ -24,15 +24,19 @@ demo: build
 test: build
 	@ctest --preset $(PRESET) -j $(JOBS)
 
-# The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer (the asan preset, build/asan).
-test-asan: deps
+# The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer (the asan preset: clang,
+# build/asan; the same build holds the libFuzzer targets).
+asan-build:
+	@scripts/install-deps --asan
 	@cmake --preset asan > /dev/null
 	@cmake --build --preset asan -j $(JOBS)
+
+test-asan: asan-build
 	@ctest --preset asan -j $(JOBS)
 
-# libFuzzer targets (clang, build/fuzz), FUZZ_SECONDS each (see DEVELOPERS.md, fuzzing).
+# Each libFuzzer target for FUZZ_SECONDS (build/asan; see DEVELOPERS.md, fuzzing).
 FUZZ_SECONDS ?= 30
-fuzz-smoke:
+fuzz-smoke: asan-build
 	@scripts/fuzz-smoke $(FUZZ_SECONDS)
 
 # Side-by-side benchmarks against PCL and Open3D (installs the peers; see BENCHMARK.md).

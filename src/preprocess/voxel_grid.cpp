@@ -123,6 +123,7 @@ PointCloud voxel_grid(const PointCloud& cloud, const VoxelGridParams& params) {
   for (int d = 0; d < 3 && box_ok; ++d) {
     const double flo = voxel_index(mm.lo[d], leaf[d]), fhi = voxel_index(mm.hi[d], leaf[d]);
     box_ok = std::abs(flo) < kMaxIndex && std::abs(fhi) < kMaxIndex;
+    if (!box_ok) break;  // out of int64 range: converting would be undefined; the pass below reports it
     box.lo[d] = static_cast<std::int64_t>(flo);
     box.hi[d] = static_cast<std::int64_t>(fhi);
   }

@@ -16,7 +16,7 @@ namespace cleanpath::test {
 namespace {
 namespace fs = std::filesystem;
 
-#if !defined(__SANITIZE_ADDRESS__)
+#if !CLEANPATH_UNDER_ASAN
 /// Runs the CLI with the address space limited to `bytes`; returns the exit code, stderr in `err`.
 int run_limited(const std::vector<std::string>& args, rlim_t bytes, const fs::path& err_file, std::string& err) {
   std::vector<std::string> argv_s{CLEANPATH_CLI};
@@ -43,7 +43,7 @@ int run_limited(const std::vector<std::string>& args, rlim_t bytes, const fs::pa
 #endif
 
 TEST(OutOfMemory, IsOneErrorLineNotACrash) {
-#if defined(__SANITIZE_ADDRESS__)
+#if CLEANPATH_UNDER_ASAN
   // ASan reserves terabytes of shadow address space (RLIMIT_AS cannot apply), and its allocator
   // aborts rather than throw std::bad_alloc when an allocation limit is hit: nothing to test here.
   GTEST_SKIP() << "ASan reserves terabytes of shadow address space; an RLIMIT_AS test cannot run under it";

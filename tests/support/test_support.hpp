@@ -10,6 +10,18 @@
 #include <string>
 #include <vector>
 
+// 1 in an AddressSanitizer build, gcc (__SANITIZE_ADDRESS__) or clang (__has_feature).
+#if defined(__SANITIZE_ADDRESS__)
+#define CLEANPATH_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define CLEANPATH_UNDER_ASAN 1
+#endif
+#endif
+#ifndef CLEANPATH_UNDER_ASAN
+#define CLEANPATH_UNDER_ASAN 0
+#endif
+
 namespace cleanpath::test {
 
 /// The folder set by the CMake cache variable CLEANPATH_SHARED_DIR (or the environment variable of
