@@ -57,9 +57,6 @@ if(CLEANPATH_SANITIZE)
     -fno-sanitize-recover=undefined)
   target_link_options(cleanpath_warnings INTERFACE -fsanitize=address,undefined)
 endif()
-if(CLEANPATH_FUZZ)
-  target_compile_options(cleanpath_warnings INTERFACE -fsanitize=fuzzer-no-link)
-endif()
 
 # The library: every stage, one folder each (see DEVELOPERS.md, house plan).
 file(GLOB_RECURSE CLEANPATH_SOURCES CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/*.cpp")
@@ -73,6 +70,21 @@ target_link_libraries(cleanpath PUBLIC Eigen3::Eigen TBB::tbb fmt::fmt spdlog::s
   nlohmann_json::nlohmann_json yaml-cpp PRIVATE ${OPENCV_LIBS} ZLIB::ZLIB cleanpath_warnings)
 target_compile_definitions(cleanpath PUBLIC CLEANPATH_VERSION="${PROJECT_VERSION}"
   SPDLOG_FMT_EXTERNAL)
+# Precompiled headers: Eigen, fmt, json and the standard library are most of every file's compile
+# time (a fresh build is part of every CI run, twice: release and asan).
+option(CLEANPATH_PCH "Precompiled headers for the library, the CLI and the tests" ON)
+if(CLEANPATH_PCH)
+  target_precompile_headers(cleanpath PRIVATE <algorithm> <cmath> <string> <vector> <Eigen/Core>
+    <Eigen/Geometry> <fmt/format.h> <nlohmann/json.hpp> <tbb/parallel_for.h>)
+endif()
+if(CLEANPATH_FUZZ)
+  # libFuzzer's coverage feedback (-fsanitize=fuzzer-no-link) only in what the fuzz targets reach:
+  # its comparison hooks make numeric code several times slower, and the sanitizer suite runs in
+  # this same build (the asan preset).
+  file(GLOB CLEANPATH_FUZZED_SOURCES "${PROJECT_SOURCE_DIR}/src/cloud/*.cpp" "${PROJECT_SOURCE_DIR}/src/core/*.cpp"
+       "${PROJECT_SOURCE_DIR}/src/job/config*.cpp" "${PROJECT_SOURCE_DIR}/src/robot/calibration*.cpp")
+  set_source_files_properties(${CLEANPATH_FUZZED_SOURCES} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+endif()
 
 # The report viewer (viewer/: three.js from npm, see viewer/build.mjs): `npm ci` once per lock file,
 # then one minified bundle, generated as a C++ source compiled into the library (report/assets.hpp),
@@ -107,6 +119,9 @@ set_target_properties(cleanpath_cli PROPERTIES OUTPUT_NAME cleanpath
   RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")
 target_include_directories(cleanpath_cli PRIVATE ${CLI11_INCLUDE_DIR})
 target_link_libraries(cleanpath_cli PRIVATE cleanpath cleanpath_warnings)
+if(CLEANPATH_PCH)
+  target_precompile_headers(cleanpath_cli PRIVATE <CLI/CLI.hpp> <fmt/format.h> <Eigen/Core>)
+endif()
 
 if(CLEANPATH_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,10 @@ target_compile_definitions(cleanpath_test_support PUBLIC
   CLEANPATH_CLI="$<TARGET_FILE:cleanpath_cli>"
   CLEANPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   CLEANPATH_VERSION_TEST="${PROJECT_VERSION}")
+if(CLEANPATH_PCH)
+  target_precompile_headers(cleanpath_test_support PRIVATE <gtest/gtest.h> <algorithm> <cmath> <string>
+    <vector> <Eigen/Core> <Eigen/Geometry> <fmt/format.h> <nlohmann/json.hpp>)
+endif()
 
 # One GoogleTest executable per tests/<stage>/test_*.cpp, mirroring the stages.
 file(GLOB_RECURSE CLEANPATH_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp")
@@ -23,6 +27,9 @@ foreach(src IN LISTS CLEANPATH_TEST_SOURCES)
   target_link_libraries(${target} PRIVATE cleanpath_test_support GTest::gtest_main cleanpath_warnings)
   target_include_directories(${target} PRIVATE "${PROJECT_SOURCE_DIR}/src")
   add_dependencies(${target} cleanpath_cli)
+  if(CLEANPATH_PCH)
+    target_precompile_headers(${target} REUSE_FROM cleanpath_test_support)
+  endif()
   gtest_discover_tests(${target} TEST_PREFIX "${stage}." DISCOVERY_TIMEOUT 60
     PROPERTIES ENVIRONMENT "CLEANPATH_SHARED_DIR=${CLEANPATH_SHARED_DIR}")
 endforeach()
