@@ -83,7 +83,9 @@ if(CLEANPATH_FUZZ)
   # this same build (the asan preset).
   file(GLOB CLEANPATH_FUZZED_SOURCES "${PROJECT_SOURCE_DIR}/src/cloud/*.cpp" "${PROJECT_SOURCE_DIR}/src/core/*.cpp"
        "${PROJECT_SOURCE_DIR}/src/job/config*.cpp" "${PROJECT_SOURCE_DIR}/src/robot/calibration*.cpp")
-  set_source_files_properties(${CLEANPATH_FUZZED_SOURCES} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  # (not with the library's precompiled header, which is built without it: clang refuses the mix)
+  set_source_files_properties(${CLEANPATH_FUZZED_SOURCES} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link
+    SKIP_PRECOMPILE_HEADERS ON)
 endif()
 
 # The report viewer (viewer/: three.js from npm, see viewer/build.mjs): `npm ci` once per lock file,
