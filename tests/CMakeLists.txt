@@ -15,7 +15,9 @@ if(CLEANPATH_PCH)
     <vector> <Eigen/Core> <Eigen/Geometry> <fmt/format.h> <nlohmann/json.hpp>)
 endif()
 
-# One GoogleTest executable per tests/<stage>/test_*.cpp, mirroring the stages.
+# One GoogleTest executable per tests/<stage>/test_*.cpp, mirroring the stages; one ctest test per
+# gtest test, except the files listed here (run whole, see below).
+set(CLEANPATH_ONE_PROCESS_TESTS plan_test_plan)
 file(GLOB_RECURSE CLEANPATH_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp")
 list(FILTER CLEANPATH_TEST_SOURCES EXCLUDE REGEX "/support/")  # the helper library, not a test
 foreach(src IN LISTS CLEANPATH_TEST_SOURCES)
@@ -30,8 +32,15 @@ foreach(src IN LISTS CLEANPATH_TEST_SOURCES)
   if(CLEANPATH_PCH)
     target_precompile_headers(${target} REUSE_FROM cleanpath_test_support)
   endif()
-  gtest_discover_tests(${target} TEST_PREFIX "${stage}." DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "CLEANPATH_SHARED_DIR=${CLEANPATH_SHARED_DIR}")
+  if(target IN_LIST CLEANPATH_ONE_PROCESS_TESTS)
+    # One ctest test for the whole file: its tests share one expensive fixture (a function-local
+    # static), which one process per test would rebuild each time (12 x 18 s under ASan).
+    add_test(NAME "${stage}.${name}" COMMAND ${target})
+    set_tests_properties("${stage}.${name}" PROPERTIES ENVIRONMENT "CLEANPATH_SHARED_DIR=${CLEANPATH_SHARED_DIR}")
+  else()
+    gtest_discover_tests(${target} TEST_PREFIX "${stage}." DISCOVERY_TIMEOUT 60
+      PROPERTIES ENVIRONMENT "CLEANPATH_SHARED_DIR=${CLEANPATH_SHARED_DIR}")
+  endif()
 endforeach()
 
 # Tests that are not one gtest file each (the report's browser test).
