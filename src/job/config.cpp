@@ -466,6 +466,11 @@ const KeyDef& find_key(const std::string& name, const std::string& origin) {
 void walk(JobConfig& job, const YAML::Node& node, const std::string& prefix, const std::string& origin) {
   if (node.IsMap()) {
     for (const auto& kv : node) {
+      // YAML allows maps and lists as keys ("? a: 1"); a job key is a plain name.
+      if (!kv.first.IsScalar())
+        throw Error(origin, fmt::format("a key under '{}' is a {}, not a name", prefix.empty() ? "the top level" : prefix,
+                                        kv.first.IsMap() ? "map" : kv.first.IsSequence() ? "list" : "null"),
+                    Location::line(static_cast<std::uint64_t>(kv.first.Mark().line + 1)));
       const std::string key = kv.first.as<std::string>();
       walk(job, kv.second, prefix.empty() ? key : prefix + "." + key, origin);
     }

@@ -141,6 +141,7 @@ const std::vector<Case> kTable = {
     {"job_bad_enum.yaml", {"job", "-c", "{in}"}, "'spiral' is not one of"},
     {"job_not_yaml.yaml", {"job", "-c", "{in}"}, "not valid YAML"},
     {"job_not_a_map.yaml", {"job", "-c", "{in}"}, "must be a map"},
+    {"job_map_as_key.yaml", {"job", "-c", "{in}"}, "a key under 'tool' is a map, not a name"},
     {"job_binary.yaml", {"job", "-c", "{in}"}, ""},
     {"job_focal_zero.yaml", {"job", "-c", "{in}"}, "tool.focal_mm"},
     {"job_focal_zero.yaml", {"plan", "-c", "{in}", "geo_plane.xyz", "-o", "{out}"}, "must be > 0, got 0"},
