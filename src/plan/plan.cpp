@@ -9,6 +9,7 @@
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/plan/bspline.hpp"
+#include "plan/require.hpp"
 
 namespace cleanpath {
 namespace {
@@ -17,9 +18,7 @@ constexpr double kTwoPi = 2 * std::numbers::pi;
 /// Largest turn of the surface normal between consecutive stations (plan.hpp, "Stations").
 constexpr double kMaxStationTurn = 4.0 * std::numbers::pi / 180;
 
-void require(bool ok, const char* key, double value, const char* what) {
-  if (!ok) throw Error(fmt::format("{} = {} is out of range: {}", key, value, what));
-}
+using plan_detail::require;
 
 /// Angle a mapped into [base, base + 2 pi).
 double wrap_from(double a, double base) {

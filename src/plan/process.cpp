@@ -6,13 +6,10 @@
 #include <numbers>
 
 #include "cleanpath/core/error.hpp"
+#include "plan/require.hpp"
 
 namespace cleanpath {
-namespace {
-void require(bool ok, const char* key, double value, const char* what) {
-  if (!ok) throw Error(fmt::format("{} = {} is out of range: {}", key, value, what));
-}
-}  // namespace
+using plan_detail::require;
 
 CleaningMode parse_cleaning_mode(const std::string& name) {
   if (name == "continuous") return CleaningMode::continuous;
