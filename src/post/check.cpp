@@ -49,6 +49,28 @@ std::string lower(std::string_view s) {
   return o;
 }
 
+namespace {
+bool digit_at(std::string_view l, std::size_t i) { return i < l.size() && l[i] >= '0' && l[i] <= '9'; }
+}  // namespace
+
+bool number_starts(std::string_view l, std::size_t i) {
+  return digit_at(l, i) || (i < l.size() && l[i] == '.' && digit_at(l, i + 1));
+}
+
+std::size_t number_end(std::string_view l, std::size_t i) {
+  std::size_t j = i;
+  while (digit_at(l, j) || (j < l.size() && l[j] == '.')) ++j;
+  if (j < l.size() && (l[j] == 'e' || l[j] == 'E')) {
+    std::size_t k = j + 1;
+    if (k < l.size() && (l[k] == '+' || l[k] == '-')) ++k;
+    if (digit_at(l, k)) {
+      j = k;
+      while (digit_at(l, j)) ++j;
+    }
+  }
+  return j;
+}
+
 bool parse_number(std::string_view s, double& v) {
   if (s.empty()) return false;
   const std::string t(s);

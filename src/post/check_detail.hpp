@@ -30,6 +30,12 @@ std::string lower(std::string_view s);
 bool parse_number(std::string_view s, double& v);
 bool is_nonfinite_word(std::string_view s);  ///< nan, inf, infinity (any case)
 
+/// Whether a number literal starts at l[i]: a digit, or '.' and a digit (RAPID and KRL alike).
+bool number_starts(std::string_view l, std::size_t i);
+/// The end of the number literal starting at l[i]: digits and '.', then an exponent (e/E, an
+/// optional sign, digits) when a complete one follows.
+std::size_t number_end(std::string_view l, std::size_t i);
+
 void check_rapid(const std::vector<const Source*>& files, const CheckProgramParams& p, Problems& out);
 void check_krl(const std::vector<const Source*>& files, const CheckProgramParams& p, Problems& out);
 void check_urscript(const Source& file, const CheckProgramParams& p, Problems& out);

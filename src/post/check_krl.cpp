@@ -43,17 +43,8 @@ std::vector<Tok> tokens(std::string_view l, bool& unclosed) {
       while (j < l.size() && (alpha(l[j]) || digit(l[j]) || l[j] == '$')) ++j;
       t.push_back({Tok::ident, std::string(l.substr(i, j - i))});
       i = j;
-    } else if (digit(c) || (c == '.' && i + 1 < l.size() && digit(l[i + 1]))) {
-      std::size_t j = i;
-      while (j < l.size() && (digit(l[j]) || l[j] == '.')) ++j;
-      if (j < l.size() && (l[j] == 'e' || l[j] == 'E')) {
-        std::size_t k = j + 1;
-        if (k < l.size() && (l[k] == '+' || l[k] == '-')) ++k;
-        if (k < l.size() && digit(l[k])) {
-          j = k;
-          while (j < l.size() && digit(l[j])) ++j;
-        }
-      }
+    } else if (number_starts(l, i)) {
+      const std::size_t j = number_end(l, i);
       t.push_back({Tok::number, std::string(l.substr(i, j - i))});
       i = j;
     } else if (i + 1 < l.size() && (l.substr(i, 2) == "==" || l.substr(i, 2) == "<>" || l.substr(i, 2) == "<=" ||

@@ -95,17 +95,8 @@ std::vector<Statement> statements(const Source& s, const CheckProgramParams&, Pr
         while (j < l.size() && (is_alpha(l[j]) || is_digit(l[j]) || l[j] == '_')) ++j;
         lines[li].push_back({Tok::ident, std::string(l.substr(i, j - i)), ln});
         i = j;
-      } else if (is_digit(c) || (c == '.' && i + 1 < l.size() && is_digit(l[i + 1]))) {
-        std::size_t j = i;
-        while (j < l.size() && (is_digit(l[j]) || l[j] == '.')) ++j;
-        if (j < l.size() && (l[j] == 'e' || l[j] == 'E')) {
-          std::size_t k = j + 1;
-          if (k < l.size() && (l[k] == '+' || l[k] == '-')) ++k;
-          if (k < l.size() && is_digit(l[k])) {
-            j = k;
-            while (j < l.size() && is_digit(l[j])) ++j;
-          }
-        }
+      } else if (number_starts(l, i)) {
+        const std::size_t j = number_end(l, i);
         lines[li].push_back({Tok::number, std::string(l.substr(i, j - i)), ln});
         i = j;
       } else if (c == ':' && i + 1 < l.size() && l[i + 1] == '=') {
