@@ -66,6 +66,19 @@ const browser = await chromium.launch({
 const problems = [];
 try {
   const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
+  // In every document the page loads: a screenshot (PNG, base64) decoded to RGBA pixels.
+  await page.addInitScript(() => {
+    window.pngPixels = async (b64) => {
+      const img = new Image();
+      img.src = `data:image/png;base64,${b64}`;
+      await img.decode();
+      const c = document.createElement('canvas');
+      c.width = img.width; c.height = img.height;
+      const g = c.getContext('2d');
+      g.drawImage(img, 0, 0);
+      return g.getImageData(0, 0, c.width, c.height).data;
+    };
+  });
   page.on('console', (m) => { if (m.type() === 'error') problems.push(`console error: ${m.text()}`); });
   page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
   page.on('requestfailed', (r) => problems.push(`failed request: ${r.url()} (${r.failure()?.errorText})`));
@@ -78,16 +91,10 @@ try {
   console.log(`   page ready in ${((Date.now() - tLoad) / 1000).toFixed(1)} s`);
 
   // Standard deviation (over R, G, B) and number of distinct colours of a PNG screenshot, decoded in
-  // the page itself (a 2D canvas), so no PNG decoder is needed here.
+  // the page itself (a 2D canvas, window.pngPixels from the init script above), so no PNG decoder
+  // is needed here.
   const stats = async (png) => page.evaluate(async (b64) => {
-    const img = new Image();
-    img.src = `data:image/png;base64,${b64}`;
-    await img.decode();
-    const c = document.createElement('canvas');
-    c.width = img.width; c.height = img.height;
-    const g = c.getContext('2d');
-    g.drawImage(img, 0, 0);
-    const d = g.getImageData(0, 0, c.width, c.height).data;
+    const d = await window.pngPixels(b64);
     let s = 0, s2 = 0, m = 0;
     const colours = new Set();
     for (let i = 0; i < d.length; i += 4) {
@@ -95,21 +102,11 @@ try {
       colours.add((d[i] << 16) | (d[i + 1] << 8) | d[i + 2]);
     }
     const mean = s / m;
-    return { std: Math.sqrt(s2 / m - mean * mean), colours: colours.size, pixels: d };
+    return { std: Math.sqrt(s2 / m - mean * mean), colours: colours.size };
   }, png.toString('base64'));
   // Fraction of pixels that differ between two screenshots of the same size.
   const diff = async (a, b) => page.evaluate(async ([x, y]) => {
-    const load = async (b64) => {
-      const img = new Image();
-      img.src = `data:image/png;base64,${b64}`;
-      await img.decode();
-      const c = document.createElement('canvas');
-      c.width = img.width; c.height = img.height;
-      const g = c.getContext('2d');
-      g.drawImage(img, 0, 0);
-      return g.getImageData(0, 0, c.width, c.height).data;
-    };
-    const p = await load(x), q = await load(y);
+    const p = await window.pngPixels(x), q = await window.pngPixels(y);
     let n = 0;
     for (let i = 0; i < p.length; i += 4) if (p[i] !== q[i] || p[i + 1] !== q[i + 1] || p[i + 2] !== q[i + 2]) n++;
     return n / (p.length / 4);
