@@ -370,16 +370,22 @@ TEST(AlignOutput, JsonReportRoundTrips) {
   EXPECT_DOUBLE_EQ(j["fit_rms_mm"].get<double>(), f.fit_rms_mm);
 }
 
+/// align() with 1 and with 2 threads; expects the same frame (as JSON bytes) and returns it.
+Frame align_with_one_and_two_threads(const PointCloud& cloud) {
+  set_thread_count(1);
+  const Frame a = align(cloud);
+  set_thread_count(2);
+  const Frame b = align(cloud);
+  set_thread_count(0);
+  EXPECT_EQ(frame_to_json(a), frame_to_json(b));
+  return a;
+}
+
 TEST(AlignOutput, SameResultForAnyThreadCount) {
   test::TestRadomeParams tp;
   tp.points = 20000;
   const test::TestRadome r = test::make_radome(tp);
-  set_thread_count(1);
-  const Frame a = align(r.cloud);
-  set_thread_count(2);
-  const Frame b = align(r.cloud);
-  set_thread_count(0);
-  EXPECT_EQ(frame_to_json(a), frame_to_json(b));
+  align_with_one_and_two_threads(r.cloud);
 }
 
 // The rim step (boundary neighbours are found in parallel) gives the same bytes too.
@@ -391,12 +397,7 @@ TEST(AlignOutput, SameRimResultForAnyThreadCount) {
   tp.one_sided = true;
   tp.seed = 77;
   const test::TestRadome r = test::make_radome(tp);
-  set_thread_count(1);
-  const Frame a = align(r.cloud);
-  set_thread_count(2);
-  const Frame b = align(r.cloud);
-  set_thread_count(0);
-  EXPECT_EQ(frame_to_json(a), frame_to_json(b));
+  const Frame a = align_with_one_and_two_threads(r.cloud);
   EXPECT_LE(angle_deg(a.axis_scan, r.axis()), 1.0);
 }
 
