@@ -68,6 +68,9 @@ target_include_directories(cleanpath PUBLIC "${PROJECT_SOURCE_DIR}/include"
 target_include_directories(cleanpath SYSTEM PRIVATE ${NANOFLANN_INCLUDE_DIR} ${OPENCV_INCLUDE_DIR})
 target_link_libraries(cleanpath PUBLIC Eigen3::Eigen TBB::tbb fmt::fmt spdlog::spdlog
   nlohmann_json::nlohmann_json yaml-cpp PRIVATE ${OPENCV_LIBS} ZLIB::ZLIB cleanpath_warnings)
+# Never fuse a*b + c into an FMA (where a target has one, e.g. the AVX-512 kernels): results must
+# not depend on the CPU the program runs on (preprocess/simd.hpp).
+target_compile_options(cleanpath PRIVATE -ffp-contract=off)
 target_compile_definitions(cleanpath PUBLIC CLEANPATH_VERSION="${PROJECT_VERSION}"
   SPDLOG_FMT_EXTERNAL)
 # Precompiled headers: Eigen, fmt, json and the standard library are most of every file's compile

@@ -22,6 +22,7 @@
 #include "cleanpath/core/progress.hpp"
 #include "huge_vector.hpp"
 #include "radix_sort.hpp"
+#include "simd.hpp"
 
 namespace cleanpath {
 namespace {
@@ -56,11 +57,13 @@ inline double dist2(double ax, double ay, double az, double bx, double by, doubl
 /// exact ties never prune a point that belongs in the answer.
 inline double slack(double d2) { return std::nextafter(d2 * (1.0 + 1e-9), kInf); }
 
+/// The k-d tree's view of the points: the grid's slots (cell order, so a leaf's points are close
+/// in memory too), 3 floats each.
 struct TreeAdaptor {
-  const float* xyz = nullptr;
+  const float* pts = nullptr;
   std::size_t n = 0;
   std::size_t kdtree_get_point_count() const { return n; }
-  double kdtree_get_pt(std::uint32_t i, std::size_t d) const { return xyz[3 * std::size_t{i} + d]; }
+  double kdtree_get_pt(std::uint32_t i, std::size_t d) const { return pts[3 * std::size_t{i} + d]; }
   template <class Box>
   bool kdtree_get_bbox(Box&) const { return false; }
 };
@@ -68,19 +71,21 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<
     nanoflann::L2_Simple_Adaptor<double, TreeAdaptor, double, std::uint32_t>, TreeAdaptor, 3,
     std::uint32_t>;
 
-/// nanoflann result set keeping exactly the k best by (dist2, index), excluding one index.
+/// nanoflann result set keeping exactly the k best by (dist2, index), excluding one index. The
+/// tree stores slots (cell order); `idx` maps them to point indices.
 class ExactKnnSet {
  public:
   using DistanceType = double;
   using IndexType = std::uint32_t;
-  ExactKnnSet(std::size_t k, std::uint32_t exclude, std::vector<Neighbour>& out)
-      : k_(k), exclude_(exclude), out_(out) {
+  ExactKnnSet(std::size_t k, std::uint32_t exclude, const std::uint32_t* idx, std::vector<Neighbour>& out)
+      : k_(k), exclude_(exclude), idx_(idx), out_(out) {
     out_.clear();
   }
   std::size_t size() const { return out_.size(); }
   bool full() const { return out_.size() == k_; }
-  double worstDist() const { return full() ? slack(out_.back().dist2) : kInf; }
-  bool addPoint(double d2, std::uint32_t index) {
+  double worstDist() const { return worst_; }  // asked at every node: kept, not recomputed
+  bool addPoint(double d2, std::uint32_t slot) {
+    const std::uint32_t index = idx_[slot];
     if (index == exclude_) return true;
     const Neighbour nb{index, d2};
     if (full()) {
@@ -88,35 +93,40 @@ class ExactKnnSet {
       out_.pop_back();
     }
     out_.insert(std::upper_bound(out_.begin(), out_.end(), nb, nb_less), nb);
+    if (full()) worst_ = slack(out_.back().dist2);
     return true;
   }
 
  private:
   std::size_t k_;
   std::uint32_t exclude_;
+  const std::uint32_t* idx_;
   std::vector<Neighbour>& out_;
+  double worst_ = kInf;
 };
 
-/// nanoflann result set collecting every point with dist2 <= r2, excluding one index.
+/// nanoflann result set collecting every point with dist2 <= r2, excluding one index (slots
+/// mapped to point indices as above).
 class ExactRadiusSet {
  public:
   using DistanceType = double;
   using IndexType = std::uint32_t;
-  ExactRadiusSet(double r2, std::uint32_t exclude, std::vector<Neighbour>& out)
-      : r2_(r2), worst_(slack(r2)), exclude_(exclude), out_(out) {
+  ExactRadiusSet(double r2, std::uint32_t exclude, const std::uint32_t* idx, std::vector<Neighbour>& out)
+      : r2_(r2), worst_(slack(r2)), exclude_(exclude), idx_(idx), out_(out) {
     out_.clear();
   }
   std::size_t size() const { return out_.size(); }
   bool full() const { return true; }
   double worstDist() const { return worst_; }
-  bool addPoint(double d2, std::uint32_t index) {
-    if (d2 <= r2_ && index != exclude_) out_.push_back({index, d2});
+  bool addPoint(double d2, std::uint32_t slot) {
+    if (d2 <= r2_ && idx_[slot] != exclude_) out_.push_back({idx_[slot], d2});
     return true;
   }
 
  private:
   double r2_, worst_;
   std::uint32_t exclude_;
+  const std::uint32_t* idx_;
   std::vector<Neighbour>& out_;
 };
 
@@ -167,6 +177,7 @@ inline void bitonic_sort(double* v) {
 
 /// Per-task scratch buffers of the batch queries.
 struct Scratch {
+  bool avx512 = detail::avx512_active();  // the AVX-512 kernels (simd.hpp), chosen once per task
   std::vector<double> x, y, z, d2, d2prev, dbuf;
   std::vector<std::uint32_t> id;
   std::vector<Neighbour> buf;
@@ -178,7 +189,7 @@ struct Scratch {
 
 struct NeighbourIndex::Impl {
   std::size_t n = 0;
-  detail::HugeVector<float> xyz;  // original order, for the tree and single queries
+  detail::HugeVector<float> xyz;  // original order, while the grid is built (released after)
 
   // The grid: cell (ix, iy, iz) = floor((p - origin) / cell), key = ix + nx * (iy + ny * iz).
   double cell = 1.0;
@@ -202,7 +213,7 @@ struct NeighbourIndex::Impl {
 
   const Tree& get_tree() const {
     std::call_once(tree_once, [this] {
-      adaptor = std::make_unique<TreeAdaptor>(TreeAdaptor{xyz.data(), n});
+      adaptor = std::make_unique<TreeAdaptor>(TreeAdaptor{pos.data(), n});
       tree = std::make_unique<Tree>(3, *adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(32));
     });
     return *tree;
@@ -393,14 +404,14 @@ struct NeighbourIndex::Impl {
   void tree_knn(const double* q, std::size_t k, std::uint32_t exclude, std::vector<Neighbour>& out) const {
     out.clear();
     if (k == 0 || n == 0) return;
-    ExactKnnSet set(k, exclude, out);
+    ExactKnnSet set(k, exclude, idx.data(), out);
     get_tree().findNeighbors(set, q, nanoflann::SearchParams());
   }
 
   void tree_radius(const double* q, double r, std::uint32_t exclude, std::vector<Neighbour>& out) const {
     out.clear();
     if (!(r >= 0) || n == 0) return;
-    ExactRadiusSet set(r * r, exclude, out);
+    ExactRadiusSet set(r * r, exclude, idx.data(), out);
     get_tree().findNeighbors(set, q, nanoflann::SearchParams());
     std::sort(out.begin(), out.end(), nb_less);
   }
@@ -477,6 +488,7 @@ struct NeighbourIndex::Impl {
     const double* z = s.z.data();
     double* d2s = s.d2.data();
     double* out = s.dbuf.data();
+    if (s.avx512) return detail::distances_within_avx512(x, y, z, m, qx, qy, qz, g, d2s, out);
     std::size_t cnt = 0, j = 0;
 #if defined(__SSE2__)
     const __m128d QX = _mm_set1_pd(qx), QY = _mm_set1_pd(qy), QZ = _mm_set1_pd(qz), G = _mm_set1_pd(g);
@@ -506,15 +518,18 @@ struct NeighbourIndex::Impl {
   /// returns min(cnt - 1, k): then s.dbuf[1, 1 + result) are the smallest d2 of the others.
   static std::size_t finish_dist(std::size_t k, std::size_t cnt, Scratch& s) {
     double* buf = s.dbuf.data();
+    if (cnt > kSortWidth && cnt > k + 1) {
+      // More survivors than the network sorts: keep the k + 1 smallest (unordered) first.
+      std::nth_element(buf, buf + k + 1, buf + cnt);
+      cnt = k + 1;
+    }
     if (cnt <= kSortWidth) {
       // The usual case: a branch-free network sort of the few survivors.
       for (std::size_t j = cnt; j < kSortWidth; ++j) buf[j] = kInf;
-      bitonic_sort<kSortWidth>(buf);
+      static_assert(kSortWidth == 64);
+      if (s.avx512) detail::sort64_avx512(buf);
+      else bitonic_sort<kSortWidth>(buf);
     } else {
-      if (cnt > k + 1) {
-        std::nth_element(buf, buf + k + 1, buf + cnt);
-        cnt = k + 1;
-      }
       std::sort(buf, buf + cnt);
     }
     return std::min(cnt - 1, k);
@@ -559,9 +574,14 @@ struct NeighbourIndex::Impl {
         s.pending.clear();
         for (std::uint32_t t = start[ci]; t < start[ci + 1]; ++t) s.pending.push_back(t);
         std::int64_t w = 1;
-        while (w <= kMaxRing && !block_covers_all(cx, cy, cz, w) &&
-               block_count(cx, cy, cz, w) < 3 * (k + 1))
+        while (w <= kMaxRing && !block_covers_all(cx, cy, cz, w)) {
+          const std::size_t c = block_count(cx, cy, cz, w);
+          if (c >= 3 * (k + 1)) break;
+          // Isolated: under a quarter of k in the 5^3 block, the grid will not do (the counting
+          // of the larger blocks was most of such a point's grid cost).
+          if (w == 2 && 4 * c < k + 1) w = kMaxRing;
           ++w;
+        }
         while (!s.pending.empty()) {
           bool use_tree = w > kMaxRing;
           if (!use_tree) {
@@ -758,6 +778,7 @@ NeighbourIndex::NeighbourIndex(const PointCloud& cloud, const NeighbourIndexPara
       if (want > 1.05 * m.cell) build(want);
     }
   }
+  m.xyz = {};
   m.build_keys = {}, m.build_keys2 = {};
   m.build_order = {}, m.build_order2 = {};
 }

@@ -2,7 +2,11 @@
 #include "cleanpath/preprocess/outlier_removal.hpp"
 
 #include <cmath>
+#include <span>
 #include <string>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/progress.hpp"
@@ -11,6 +15,29 @@
 
 namespace cleanpath {
 namespace {
+
+/// Σ sqrt(v_j) in the order described at its use: ((s0 + s1) + (s2 + s3)) + v_{4m} + ..., with
+/// s_r = Σ sqrt(v_j) over j ≡ r (mod 4), j < 4m, m = size / 4, each in increasing j.
+double sum_of_roots(std::span<const double> v) {
+  const std::size_t m4 = v.size() / 4 * 4;
+  double total;
+#if defined(__SSE2__)
+  __m128d a = _mm_setzero_pd(), b = _mm_setzero_pd();  // (s0, s1), (s2, s3)
+  for (std::size_t j = 0; j < m4; j += 4) {
+    a = _mm_add_pd(a, _mm_sqrt_pd(_mm_loadu_pd(v.data() + j)));
+    b = _mm_add_pd(b, _mm_sqrt_pd(_mm_loadu_pd(v.data() + j + 2)));
+  }
+  total = (_mm_cvtsd_f64(a) + _mm_cvtsd_f64(_mm_unpackhi_pd(a, a))) +
+          (_mm_cvtsd_f64(b) + _mm_cvtsd_f64(_mm_unpackhi_pd(b, b)));
+#else
+  double s[4] = {0, 0, 0, 0};
+  for (std::size_t j = 0; j < m4; j += 4)
+    for (int r = 0; r < 4; ++r) s[r] += std::sqrt(v[j + r]);
+  total = (s[0] + s[1]) + (s[2] + s[3]);
+#endif
+  for (std::size_t j = m4; j < v.size(); ++j) total += std::sqrt(v[j]);
+  return total;
+}
 
 void check(const OutlierRemovalParams& p) {
   if (p.k < 1) fail("outlier removal: k (neighbours per point) must be >= 1, got " + std::to_string(p.k));
@@ -32,11 +59,11 @@ OutlierStats outlier_statistics(const PointCloud& cloud, const NeighbourIndex& i
   OutlierStats st;
   resize_fresh(st.mean_distance, n);
   Progress progress("outlier removal", n);
-  // Eqs. 1-2: d̄_i = (1/k) Σ_j d_ij, summed nearest first (the order is fixed, so is the result).
+  // Eqs. 1-2: d̄_i = (1/k) Σ_j d_ij over the distances nearest first, summed in a fixed order (so
+  // the result is fixed): four running sums over j mod 4, combined pairwise, then the last k mod 4
+  // (one running sum would be a chain of k dependent additions per point).
   index.for_each_knn_distances(k, [&](std::size_t i, std::span<const double> nb) {
-    double sum = 0;
-    for (double d2 : nb) sum += std::sqrt(d2);
-    st.mean_distance[i] = sum / static_cast<double>(k);
+    st.mean_distance[i] = sum_of_roots(nb) / static_cast<double>(k);
   }, &progress);
   // Eq. 3 (μ) and eq. 4 (σ, sample standard deviation), summed in index order.
   double sum = 0;

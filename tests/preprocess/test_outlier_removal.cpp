@@ -19,9 +19,15 @@ BruteSor brute_sor(const PointCloud& c, int k, double std_mul) {
   const std::size_t n = c.size();
   for (std::size_t i = 0; i < n; ++i) {
     const auto nb = bf_knn(c, c.positions[i].cast<double>(), std::size_t(k), i);
-    double s = 0;
-    for (const auto& m : nb) s += std::sqrt(m.dist2);  // eq. 1, nearest first
-    b.dbar.push_back(s / k);                            // eq. 2
+    // Eq. 1 over the distances nearest first, in the summation order outlier_removal.cpp
+    // documents (four running sums over j mod 4, combined pairwise, then the last k mod 4), so
+    // the values agree to the bit.
+    const std::size_t m4 = nb.size() / 4 * 4;
+    double r[4] = {0, 0, 0, 0};
+    for (std::size_t j = 0; j < m4; ++j) r[j % 4] += std::sqrt(nb[j].dist2);
+    double s = (r[0] + r[1]) + (r[2] + r[3]);
+    for (std::size_t j = m4; j < nb.size(); ++j) s += std::sqrt(nb[j].dist2);
+    b.dbar.push_back(s / k);  // eq. 2
   }
   for (double d : b.dbar) b.mu += d;
   b.mu /= double(n);                                    // eq. 3

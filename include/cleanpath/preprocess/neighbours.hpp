@@ -8,18 +8,21 @@
 // kNN walks the occupied cells; all queries of a cell share one candidate block of
 // (2w+1)^3 cells, and a query's answer is accepted only when its k-th distance is strictly
 // inside the block (so no point outside can be closer or tied). Queries that fail grow w; queries
-// still failing (isolated outliers, very non-uniform clouds) go to a nanoflann k-d tree, built
-// lazily on first need (in its own task, overlapping the grid pass; those queries run after it).
+// still failing (isolated outliers, very non-uniform clouds) go to a nanoflann k-d tree over the
+// grid's slots, built lazily on first need (in its own task, overlapping the grid pass; those
+// queries run after it). Cells under a quarter of k in their 5^3 block go to the tree at once.
 // Results are exact either way and do not depend on the path taken.
 //
 // Selection (the hot loop): a query's squared distances to all block candidates are computed at
 // once; a threshold t2 is tried first (1.2 x the previous answer's k-th d2) and accepted only if
 // >= k other candidates fall within it (for the distance-only batch counted and compacted in the
-// same SSE2 pass that computes the distances), else the largest d2 over the previous answer's
-// set in the same block (>= k points by construction), else the block bound. Only the candidates
-// within t2 are then sorted: for the distance-only batch, when they are at most 64, by a
-// branch-free SSE2 bitonic network (otherwise nth_element + sort). All thresholds compare the very
-// d2 values the answer is made of, so the k nearest (ties included) are never filtered out.
+// same pass that computes the distances), else the largest d2 over the previous answer's set in
+// the same block (>= k points by construction), else the block bound. Only the candidates within
+// t2 are then sorted: for the distance-only batch by a branch-free 64-wide sorting network (after
+// nth_element when more than 64 survive and k < 64; else nth_element + sort). All thresholds
+// compare the very d2 values the answer is made of, so the k nearest (ties included) are never
+// filtered out. The distance pass and the network have SSE2 versions (x86-64's baseline) and
+// AVX-512 ones chosen at run time where the CPU has AVX-512F; both give the same bits.
 //
 // Exactness and ties: distances are computed in double from the float positions as
 // dx*dx + dy*dy + dz*dz (dx = double(a.x) - double(b.x), in that order), the same formula the
