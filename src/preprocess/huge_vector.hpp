@@ -5,13 +5,15 @@
 // pages), and core/memory.hpp's advice cannot cover the unaligned ends of a std::vector's
 // storage. So large internal arrays use this allocator: whole 2 MiB-aligned mappings advised to
 // huge pages. A hint only: where the kernel gives no huge pages, behaviour and results are the
-// same (plain zeroed anonymous memory).
+// same (plain zeroed anonymous memory). Elements are default-initialised (see construct()).
 
 #include <sys/mman.h>
 
 #include <cstddef>
 #include <cstdint>
 #include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace cleanpath::detail {
@@ -46,6 +48,16 @@ struct HugePageAllocator {
     const std::size_t bytes = n * sizeof(T);
     if (bytes < kMinBytes) ::operator delete(p);
     else ::munmap(p, mapped(bytes));
+  }
+  /// resize(n) default-initialises (no zeroing pass: every user overwrites what it resizes, and
+  /// the first write, often in a parallel loop, is what faults the pages in).
+  template <typename U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
   template <typename U>
   friend bool operator==(const HugePageAllocator&, const HugePageAllocator<U>&) { return true; }
