@@ -38,8 +38,6 @@ constexpr std::int64_t kMaxRing = 4;
 /// distance: 0.83 -> 1.00, 0.99 -> 0.92, 1.06 -> 0.83, 1.13 -> 0.84, 1.21 -> 0.88). Near 1, most
 /// queries are answered by the 3^3-cell block around their cell, the rest by the 5^3 one.
 constexpr double kCellPerKth = 1.1;
-/// From this k hint on, the cells are sized from the hint alone (see the constructor).
-constexpr std::size_t kHintOnly = 25;
 
 /// The engine's order: by squared distance, ties by index. A functor, so sorts inline it.
 struct NbLess {
@@ -754,19 +752,7 @@ NeighbourIndex::NeighbourIndex(const PointCloud& cloud, const NeighbourIndexPara
     while (!m.build_grid(cell, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2])) cell *= 2;
   };
   build(c);
-  // With a large k hint, the cells are sized for it straight from this first grid: a cell of
-  // kCellPerKth x the k-th distance holds about 0.3 k points (a cube against the k-point ball or,
-  // on a surface, disc), so from k = kHintOnly on it is never smaller than the ~8-point cells the
-  // refinement below would build first (two builds saved: ~12 ms of the 2 M radome's SOR).
-  bool hinted = false;
-  if (automatic && emax > 0 && params.k_hint >= kHintOnly && params.k_hint < n) {
-    const double rk = m.median_kth_distance(params.k_hint);
-    if (rk > 0) {
-      build(kCellPerKth * rk);
-      hinted = true;
-    }
-  }
-  if (automatic && emax > 0 && !hinted) {
+  if (automatic && emax > 0) {
     // Refine towards kTargetPerCell: assume a surface (count ~ c^2) first, then use the measured
     // growth exponent.
     double prev_c = m.cell, prev_m = static_cast<double>(n) / static_cast<double>(m.keys.size());
@@ -781,13 +767,15 @@ NeighbourIndex::NeighbourIndex(const PointCloud& cloud, const NeighbourIndexPara
       }
       prev_c = m.cell, prev_m = cur_m;
     }
-    if (params.k_hint > 0 && params.k_hint < n) {
-      // A small k hint: size the cells for the batch kNN to come when that makes them larger (its
-      // cost is lowest when a 5^3-cell block's bound clears the typical k-th distance with some
-      // margin); for small k the per-cell overhead favours the ~8 points per cell.
-      const double rk = m.median_kth_distance(params.k_hint);
+  }
+  if (automatic && emax > 0 && params.k_hint > 0 && params.k_hint < n) {
+    // Size the cells for the batch kNN to come: its cost is lowest when a 5^3-cell block's bound
+    // (>= 2 cells from the query) clears the typical k-th distance with some margin.
+    const double rk = m.median_kth_distance(params.k_hint);
+    if (rk > 0) {
+      // Only ever larger cells: for small k the per-cell overhead favours the ~8 points per cell.
       const double want = kCellPerKth * rk;
-      if (rk > 0 && want > 1.05 * m.cell) build(want);
+      if (want > 1.05 * m.cell) build(want);
     }
   }
   m.xyz = {};
