@@ -69,10 +69,11 @@ struct KnnTable {
 struct NeighbourIndexParams {
   /// Grid cell edge (mm); <= 0: chosen from the cloud (about 8 points per occupied cell).
   double cell_mm = 0.0;
-  /// The k of the batch kNN queries to come, 0 if unknown. With automatic cells, sizes them for
-  /// it: 1.1 x the median distance to the k-th neighbour (sampled), for k < 25 only when that is
-  /// larger than the default; then most queries are answered by the 3^3 cells around their own
-  /// (SOR k = 50: ~15 % faster). Never changes an answer.
+  /// The k of the batch kNN queries to come, 0 if unknown. With automatic cells, grows them for
+  /// it to 1.1 x the median distance to the k-th neighbour (sampled on the ~8-points-per-cell
+  /// grid, whose isolated points cannot answer and so do not bias it) when that is larger: then
+  /// most queries are answered by the 3^3 cells around their own (SOR k = 50: ~15 % faster).
+  /// Never changes an answer.
   std::size_t k_hint = 0;
 };
 
