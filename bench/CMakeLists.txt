@@ -6,4 +6,6 @@ foreach(src IN LISTS CLEANPATH_BENCH_SOURCES)
   get_filename_component(name "${src}" NAME_WE)
   add_executable(${name} "${src}")
   target_link_libraries(${name} PRIVATE cleanpath benchmark::benchmark cleanpath_warnings)
+  # Private headers too: bench_preprocess switches the AVX-512 kernels off (preprocess/simd.hpp).
+  target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/src")
 endforeach()

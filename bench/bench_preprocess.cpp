@@ -1,6 +1,7 @@
 // Preprocessing stages on a synthetic radome (cleanpath synth: ogive 1200 x 900 mm, 0.3 mm noise,
 // 1 % outliers): voxel grid (3 mm), statistical outlier removal (k 50, 1 sigma), and the neighbour
-// engine alone. Peer comparison (PCL, Open3D): bench/peers/preprocess; results in BENCHMARK.md.
+// engine alone; the outlier removal also with the AVX-512 kernels switched off (the SSE2 path a CPU
+// without AVX-512F runs; same results). Peer comparison (PCL, Open3D): bench/peers/preprocess; results in BENCHMARK.md.
 //   bench_preprocess [--points N] [benchmark flags]
 #include <benchmark/benchmark.h>
 
@@ -11,6 +12,7 @@
 #include "cleanpath/cloud/synth.hpp"
 #include "cleanpath/preprocess/neighbours.hpp"
 #include "cleanpath/preprocess/preprocess.hpp"
+#include "preprocess/simd.hpp"
 
 namespace {
 
@@ -45,6 +47,15 @@ void BM_OutlierRemoval(benchmark::State& st) {
   st.counters["points"] = static_cast<double>(c.size());
 }
 
+void BM_OutlierRemovalSse2(benchmark::State& st) {
+  const auto& c = voxelised();
+  const bool before = cleanpath::detail::set_avx512_enabled(false);
+  for (auto _ : st) benchmark::DoNotOptimize(cleanpath::remove_statistical_outliers(c, {}).size());
+  cleanpath::detail::set_avx512_enabled(before);
+  st.counters["points"] = static_cast<double>(c.size());
+  st.counters["avx512_available"] = before ? 1 : 0;
+}
+
 void BM_Preprocess(benchmark::State& st) {
   const auto& c = radome();
   for (auto _ : st) benchmark::DoNotOptimize(cleanpath::preprocess(c, {}).cloud.size());
@@ -63,6 +74,7 @@ void BM_KnnAll(benchmark::State& st) {
 
 BENCHMARK(BM_VoxelGrid)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_OutlierRemoval)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_OutlierRemovalSse2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Preprocess)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_IndexBuild)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_KnnAll)->Arg(10)->Arg(50)->Unit(benchmark::kMillisecond)->UseRealTime();
