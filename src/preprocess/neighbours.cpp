@@ -579,7 +579,10 @@ struct NeighbourIndex::Impl {
           if (c >= 3 * (k + 1)) break;
           // Isolated: under a quarter of k in the 5^3 block, the grid will not do (the counting
           // of the larger blocks was most of such a point's grid cost).
-          if (w == 2 && 4 * c < k + 1) w = kMaxRing;
+          if (w == 2 && 4 * c < k + 1) {
+            w = kMaxRing + 1;
+            break;
+          }
           ++w;
         }
         while (!s.pending.empty()) {
