@@ -364,4 +364,39 @@ double RadomeShape::area_mm2() const {
   return integrate(0.0, prof.u_max);
 }
 
+ShapeSamples sample_shape(const RadomeShape& shape, double step) {
+  shape.validate();
+  if (!(step > 0) || !std::isfinite(step)) fail(fmt::format("surface sample step must be > 0, got {}", step));
+  constexpr double kTwoPi = 2 * 3.14159265358979323846;
+  // Meridian arc length on a fine grid of z (the profile is analytic: 20000 chords are exact to
+  // well under a micrometre of arc per row).
+  const int n = 20000;
+  std::vector<double> zs(n + 1), arc(n + 1, 0.0);
+  for (int k = 0; k <= n; ++k) zs[static_cast<std::size_t>(k)] = shape.length_mm * k / n;
+  for (int k = 1; k <= n; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    arc[i] = arc[i - 1] + std::hypot(zs[i] - zs[i - 1], shape.radius_at(zs[i]) - shape.radius_at(zs[i - 1]));
+  }
+  const int rows = std::max(1, static_cast<int>(std::round(arc.back() / step)));
+  const double ds = arc.back() / rows;
+  ShapeSamples out;
+  for (int r = 0; r < rows; ++r) {
+    const double a = (r + 0.5) * ds;
+    const auto it = std::lower_bound(arc.begin(), arc.end(), a);
+    const std::size_t k = std::clamp<std::size_t>(static_cast<std::size_t>(it - arc.begin()), 1, arc.size() - 1);
+    const double f = (a - arc[k - 1]) / (arc[k] - arc[k - 1]);
+    const double z = zs[k - 1] + f * (zs[k] - zs[k - 1]);
+    const double rho = shape.radius_at(z);
+    const int m = std::max(1, static_cast<int>(std::round(kTwoPi * rho / step)));
+    for (int i = 0; i < m; ++i) {
+      const double th = (i + 0.5 * (r % 2)) * kTwoPi / m;
+      const Eigen::Vector3d p(rho * std::cos(th), rho * std::sin(th), z);
+      out.positions.push_back(p);
+      out.normals.push_back(shape.normal_at(p));
+      out.area_mm2.push_back(ds * kTwoPi * rho / m);
+    }
+  }
+  return out;
+}
+
 }  // namespace cleanpath

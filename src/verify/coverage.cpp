@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 
+#include "cleanpath/core/error.hpp"
 #include "cleanpath/plan/cleaning_points.hpp"
 #include "cleanpath/plan/normals.hpp"
 
@@ -36,14 +37,13 @@ std::vector<Eigen::Vector3f> cloud_normals(const PointCloud& cloud, const Neighb
   return n;
 }
 
-CoverageResult simulate_coverage(const PointCloud& cloud, const NeighbourIndex& index, const Path& path,
-                                 const CoverageParams& prm) {
-  CoverageResult res;
-  const std::size_t n = cloud.size();
-  res.count.assign(n, 0);
-  res.standoff_mm.assign(n, std::numeric_limits<float>::quiet_NaN());
-  if (n == 0) return res;
-  const std::vector<Eigen::Vector3f> normals = cloud_normals(cloud, index, prm.normal_k);
+std::vector<std::uint16_t> footprint_counts(const PointCloud& samples, const NeighbourIndex& index, const Path& path,
+                                            const CoverageParams& prm, std::vector<float>* depth) {
+  const std::size_t n = samples.size();
+  std::vector<std::uint16_t> count(n, 0);
+  if (depth) depth->assign(n, std::numeric_limits<float>::quiet_NaN());
+  if (n == 0) return count;
+  if (samples.normals.size() != n) fail("footprint_counts: the samples need normals");
   const auto& ts = path.targets;
 
   // Footprints, grouped into passes.
@@ -85,7 +85,7 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const NeighbourIndex& 
   }
   const int passes = pass + 1;
 
-  // Per pass: the points it covers (sorted, unique) with the depth from the nearest focal plane.
+  // Per pass: the samples it covers (sorted, unique) with the depth from the nearest focal plane.
   std::vector<std::vector<std::pair<std::uint32_t, float>>> hits(static_cast<std::size_t>(passes));
   std::vector<std::size_t> first(static_cast<std::size_t>(passes) + 1, fps.size());
   for (std::size_t f = fps.size(); f-- > 0;) first[static_cast<std::size_t>(fps[f].pass)] = f;
@@ -98,17 +98,17 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const NeighbourIndex& 
         const double hx = std::max(std::fabs(fp.x0), std::fabs(fp.x1));
         const double rad = std::sqrt(hx * hx + fp.hy * fp.hy + prm.focal_depth_mm * prm.focal_depth_mm);
         for (const Neighbour& nb : index.radius(fp.o, rad)) {
-          const Eigen::Vector3d p = cloud.positions[nb.index].cast<double>();
+          const Eigen::Vector3d p = samples.positions[nb.index].cast<double>();
           const Eigen::Vector3d v = p - fp.o;
           const double ax = v.dot(fp.x), ay = v.dot(fp.y), az = v.dot(fp.z);
           if (ax < fp.x0 || ax >= fp.x1 || std::fabs(ay) > fp.hy || std::fabs(az) > prm.focal_depth_mm) continue;
           // Incidence against the beam's central axis (the galvo's own scan angle is part of the
           // process tuned on a flat test piece; what the part's curvature adds is what counts).
-          if (-fp.z.dot(normals[nb.index].cast<double>()) < cos_max) continue;
+          if (-fp.z.dot(samples.normals[nb.index].cast<double>()) < cos_max) continue;
           hv.emplace_back(nb.index, static_cast<float>(az));
         }
       }
-      // One entry per point: the smallest |depth| (ties: the smaller depth value), deterministic.
+      // One entry per sample: the smallest |depth| (ties: the smaller depth value), deterministic.
       std::sort(hv.begin(), hv.end(), [](const auto& a, const auto& b) {
         if (a.first != b.first) return a.first < b.first;
         if (std::fabs(a.second) != std::fabs(b.second)) return std::fabs(a.second) < std::fabs(b.second);
@@ -121,54 +121,103 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const NeighbourIndex& 
   // Combine in pass order (deterministic).
   for (int pi = 0; pi < passes; ++pi)
     for (const auto& [i, z] : hits[static_cast<std::size_t>(pi)]) {
-      if (res.count[i] < std::numeric_limits<std::uint16_t>::max()) ++res.count[i];
-      if (std::isnan(res.standoff_mm[i]) || std::fabs(z) < std::fabs(res.standoff_mm[i])) res.standoff_mm[i] = z;
+      if (count[i] < std::numeric_limits<std::uint16_t>::max()) ++count[i];
+      if (depth && (std::isnan((*depth)[i]) || std::fabs(z) < std::fabs((*depth)[i]))) (*depth)[i] = z;
     }
-  std::size_t covered = 0, over = 0;
-  for (auto c : res.count) covered += c > 0, over += c > 1;
-  res.coverage_fraction = double(covered) / double(n);
-  res.overlap_fraction = double(over) / double(n);
+  return count;
+}
 
-  // Largest gap: 2 x the distance from an uncovered point to the nearest covered point.
-  if (covered > 0 && covered < n) {
-    PointCloud cov;
-    for (std::size_t i = 0; i < n; ++i)
-      if (res.count[i]) cov.positions.push_back(cloud.positions[i]);
-    const NeighbourIndex ci(cov);
-    std::vector<double> gap(n, 0.0);
+CoverageResult simulate_coverage(const PointCloud& cloud, const NeighbourIndex& index, const Path& path,
+                                 const CoverageParams& prm) {
+  const SurfaceModel model(cloud, index);
+  return simulate_coverage(cloud, model, path, prm);
+}
+
+CoverageResult simulate_coverage(const PointCloud& cloud, const SurfaceModel& model,
+                                 const Path& path, const CoverageParams& prm) {
+  CoverageResult res;
+  const std::size_t n = cloud.size();
+  const auto& ts = path.targets;
+  // The model's area samples, about the scan's own spacing apart (2..5 mm).
+  res.samples = model.sample(std::clamp(model.spacing_mm(), 2.0, 5.0));
+  const SurfaceSamples& ss = res.samples;
+  PointCloud sc;
+  sc.positions = ss.positions;
+  sc.normals = ss.normals;
+  const NeighbourIndex si(sc);
+  std::vector<float> depth;
+  res.sample_count = footprint_counts(sc, si, path, prm, &depth);
+  const std::size_t m = sc.size();
+  double covered = 0, over = 0, covered_all = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    const double a = ss.area_mm2[i];
+    if (res.sample_count[i] > 0) covered_all += a;
+    if (!ss.measured[i]) continue;
+    if (res.sample_count[i] > 0) covered += a;
+    if (res.sample_count[i] > 1) over += a;
+  }
+  res.model_area_m2 = ss.total_area_mm2 * 1e-6;
+  res.measured_area_m2 = ss.measured_area_mm2 * 1e-6;
+  res.unscanned_area_m2 = (ss.total_area_mm2 - ss.measured_area_mm2) * 1e-6;
+  res.covered_area_m2 = covered_all * 1e-6;
+  res.coverage_fraction = ss.measured_area_mm2 > 0 ? covered / ss.measured_area_mm2 : 0.0;
+  res.overlap_fraction = ss.measured_area_mm2 > 0 ? over / ss.measured_area_mm2 : 0.0;
+  res.part_coverage_fraction = ss.total_area_mm2 > 0 ? covered_all / ss.total_area_mm2 : 0.0;
+
+  // Per cloud point, the count and depth of its nearest sample (the report's colours).
+  res.count.assign(n, 0);
+  res.standoff_mm.assign(n, std::numeric_limits<float>::quiet_NaN());
+  if (m > 0) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        const auto nb = si.knn(cloud.positions[i].cast<double>(), 1);
+        res.count[i] = res.sample_count[nb.front().index];
+        res.standoff_mm[i] = depth[nb.front().index];
+      }
+    });
+  }
+
+  // Largest gap: 2 x the distance from an uncovered measured sample to the nearest covered one.
+  std::size_t ncov = 0, nmeas = 0;
+  for (std::size_t i = 0; i < m; ++i) ncov += res.sample_count[i] > 0, nmeas += ss.measured[i] != 0;
+  if (ncov > 0) {
+    PointCloud cov;
+    for (std::size_t i = 0; i < m; ++i)
+      if (res.sample_count[i]) cov.positions.push_back(sc.positions[i]);
+    const NeighbourIndex ci(cov);
+    std::vector<double> gap(m, 0.0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 4096), [&](const auto& r) {
       for (std::size_t i = r.begin(); i < r.end(); ++i)
-        if (!res.count[i]) gap[i] = std::sqrt(ci.knn(cloud.positions[i].cast<double>(), 1).front().dist2);
+        if (!res.sample_count[i] && ss.measured[i])
+          gap[i] = std::sqrt(ci.knn(sc.positions[i].cast<double>(), 1).front().dist2);
     });
     res.max_gap_mm = 2 * *std::max_element(gap.begin(), gap.end());
-  } else if (covered == 0) {
+  } else if (nmeas > 0) {
     const Aabb b = bounding_box(cloud);
     res.max_gap_mm = b.extent().norm();
   }
 
-  // Target quality.
+  // Target quality against the model (file comment): every clean target is judged.
   res.target_standoff_mm.assign(ts.size(), std::numeric_limits<double>::quiet_NaN());
   res.target_incidence_deg.assign(ts.size(), std::numeric_limits<double>::quiet_NaN());
-  // The measured surface under each cleaning target: the planner's own probe (robust quadric,
-  // aware of scan gaps), so the check measures the plan against the same surface model.
-  CleaningPointParams probe_params;
-  probe_params.normal_k = prm.normal_k;
-  const SurfaceProbe probe(cloud, index, probe_params);
+  res.target_measured.assign(ts.size(), 1);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ts.size(), 256), [&](const auto& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       const Target& t = ts[i];
       if (t.kind != TargetKind::clean) continue;
-      const SurfaceProbe::Result sp = probe.probe(t.focus);
-      if (sp.in_gap) continue;  // nothing measured under the target: unmeasured (NaN), see the header
-      res.target_standoff_mm[i] = (t.focus - sp.point).dot(sp.normal);  // + : focal point outside the surface
+      if (!t.focus.allFinite() || !t.orientation.coeffs().allFinite()) continue;  // the gate's "finite" check
+      const SurfaceModel::Projection pr = model.project(t.focus);
+      res.target_standoff_mm[i] = pr.signed_distance;  // + : focal point outside the surface
       res.target_incidence_deg[i] =
-          std::acos(std::clamp(-t.tool_axis().dot(sp.normal), -1.0, 1.0)) * 180 / std::numbers::pi;
+          std::acos(std::clamp(-t.tool_axis().normalized().dot(pr.normal), -1.0, 1.0)) * 180 / std::numbers::pi;
+      res.target_measured[i] = pr.within && model.measured(pr.point) ? 1 : 0;
     }
   });
   for (std::size_t i = 0; i < ts.size(); ++i)
-    if (ts[i].kind == TargetKind::clean && std::isnan(res.target_standoff_mm[i])) ++res.unmeasured_targets;
+    if (ts[i].kind == TargetKind::clean && (ts[i].laser || ts[i].dwell_s > 0) && !res.target_measured[i])
+      ++res.unmeasured_targets;
   double s2 = 0, i2 = 0;
-  std::size_t m = 0;
+  std::size_t k = 0;
   for (std::size_t i = 0; i < ts.size(); ++i) {
     if (std::isnan(res.target_standoff_mm[i])) continue;
     const double s = res.target_standoff_mm[i], a = res.target_incidence_deg[i];
@@ -176,9 +225,9 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const NeighbourIndex& 
     res.incidence_deg.max = std::max(res.incidence_deg.max, a);
     s2 += s * s;
     i2 += a * a;
-    ++m;
+    ++k;
   }
-  if (m) res.standoff_error_mm.rms = std::sqrt(s2 / double(m)), res.incidence_deg.rms = std::sqrt(i2 / double(m));
+  if (k) res.standoff_error_mm.rms = std::sqrt(s2 / double(k)), res.incidence_deg.rms = std::sqrt(i2 / double(k));
   return res;
 }
 

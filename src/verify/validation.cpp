@@ -34,7 +34,8 @@ std::string SafetyReport::summary() const {
 SafetyReport check_plan(const PointCloud& cloud, const NeighbourIndex& index, const Path& path,
                         const std::vector<double>& standoff, const std::vector<double>& incidence,
                         const std::vector<TargetRobotCheck>& robot, const Eigen::Isometry3d& part_to_robot,
-                        const SafetyParams& p) {
+                        const SafetyParams& p, const SurfaceModel* model,
+                        const std::vector<std::uint8_t>* measured) {
   const auto& ts = path.targets;
   std::vector<std::vector<Violation>> per(ts.size());
   const double max_inc_deg = p.max_incidence_rad * 180 / std::numbers::pi;
@@ -52,16 +53,34 @@ SafetyReport check_plan(const PointCloud& cloud, const NeighbourIndex& index, co
         if (!robot[i].reachable) v.push_back({i, "reach", "no inverse kinematics solution"});
         else if (!robot[i].within_limits) v.push_back({i, "limits", "outside the joint limits"});
       }
+      const bool firing = t.kind == TargetKind::clean && (t.laser || t.dwell_s > 0);
       if (t.kind == TargetKind::clean) {
+        // Every clean target is judged (module comment): no number is a violation, not a pass.
         const double s = i < standoff.size() ? standoff[i] : NAN;
-        // NaN: over a scan gap, unmeasured (reported by the coverage stage), not judged here.
-        if (std::isfinite(s) && std::fabs(s) > p.standoff_tol_mm)
-          v.push_back({i, "standoff", fmt::format("focal point {:+.2f} mm from the measured surface (tolerance {} mm)", s,
+        if (!std::isfinite(s))
+          v.push_back({i, "standoff", "no surface measured under the focal point: cannot be judged"});
+        else if (std::fabs(s) > p.standoff_tol_mm)
+          v.push_back({i, "standoff", fmt::format("focal point {:+.2f} mm from the part surface (tolerance {} mm)", s,
                                                   p.standoff_tol_mm)});
         const double a = i < incidence.size() ? incidence[i] : NAN;
-        if (std::isfinite(a) && a > max_inc_deg)
+        if (!std::isfinite(a))
+          v.push_back({i, "incidence", "no surface normal under the focal point: cannot be judged"});
+        else if (a > max_inc_deg)
           v.push_back({i, "incidence", fmt::format("tool axis {:.2f} deg from the surface normal (limit {} deg)", a,
                                                    max_inc_deg)});
+        if (firing && model && measured && i < measured->size() && !(*measured)[i] && !p.allow_unmeasured)
+          v.push_back({i, "unscanned", "laser on over surface the scan did not measure (plan.unscanned)"});
+      }
+      if (model && firing) {
+        // The beam from the head to 5 mm before the focal point must stay outside the part.
+        const Eigen::Vector3d d = t.focus - t.position;
+        const double len = d.norm();
+        for (double s = 0; s < len - 5; s += 5) {
+          if (model->inside(t.position + d * (s / len))) {
+            v.push_back({i, "beam", fmt::format("the beam enters the part {:.0f} mm before the focal point", len - s)});
+            break;
+          }
+        }
       }
       // Clearance: the tool point and the head's body (module comment).
       const Eigen::Vector3d a0 = t.position;
@@ -80,6 +99,23 @@ SafetyReport check_plan(const PointCloud& cloud, const NeighbourIndex& index, co
       if (worst < p.clearance_mm)
         v.push_back({i, "clearance", fmt::format("a scan point is {:.1f} mm from the laser head (clearance {} mm)", worst,
                                                  p.clearance_mm)});
+      else if (model) {
+        // The head's body against the part's surface model, where the scan may have no point.
+        double mworst = 1e300;
+        for (int k = 0; k <= n_samples; ++k) {
+          const Eigen::Vector3d c = a0 + (a1 - a0) * (double(k) / n_samples);
+          const SurfaceModel::Projection pr = model->project(c);
+          const double d = (model->inside(c) ? -std::fabs(pr.signed_distance) : pr.signed_distance) - p.head_radius_mm;
+          mworst = std::min(mworst, d);
+        }
+        if (mworst < p.clearance_mm)
+          v.push_back({i, "clearance",
+                       mworst < -p.head_radius_mm
+                           ? fmt::format("the laser head is inside the part ({:.1f} mm behind its surface)",
+                                         -(mworst + p.head_radius_mm))
+                           : fmt::format("the part surface is {:.1f} mm from the laser head (clearance {} mm)", mworst,
+                                         p.clearance_mm)});
+      }
       if (p.workspace) {
         for (const Eigen::Vector3d& q : {Eigen::Vector3d(part_to_robot * t.position), Eigen::Vector3d(part_to_robot * t.focus)}) {
           if ((q.array() < p.workspace->min.array()).any() || (q.array() > p.workspace->max.array()).any()) {

@@ -59,7 +59,7 @@ TEST(Coverage, OneRingCoversItsBandOnACylinder) {
     if (std::fabs(z - 100) < 45) {  // well inside: within the incidence limit (atan(45/300) = 8.5 deg)
       ++in_band;
       in_band_covered += r.count[i] > 0;
-    } else if (std::fabs(z - 100) > 51) {
+    } else if (std::fabs(z - 100) > 54) {  // a point's colour is its nearest model sample's (3 mm apart)
       outside_covered += r.count[i] > 0;
     }
   }

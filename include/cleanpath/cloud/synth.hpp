@@ -67,6 +67,16 @@ struct SynthParams {
   std::uint64_t seed = 1;
 };
 
+/// Area-uniform samples of the TRUE surface (shape frame): rows every ~step_mm of meridian arc, each
+/// split by its circumference, with the outward normals and the area each stands for (they sum to
+/// the lateral area). The oracle the coverage tests and the demo apply the footprint model to.
+struct ShapeSamples {
+  std::vector<Eigen::Vector3d> positions, normals;
+  std::vector<double> area_mm2;
+};
+/// Throws Error for step_mm <= 0 or an invalid shape.
+ShapeSamples sample_shape(const RadomeShape& shape, double step_mm);
+
 /// What the simulator knows: written as OUT.truth.json.
 struct SynthTruth {
   RadomeShape shape;

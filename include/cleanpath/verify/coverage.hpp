@@ -1,6 +1,14 @@
 #pragma once
 // Coverage simulation (beyond the paper, which reports no coverage): where does the planned laser
-// footprint actually land on the measured surface, and how well does each cleaning target sit?
+// footprint land on the PART, and how well does each cleaning target sit?
+//
+// Everything is judged against the part's surface model (plan/surface_model.hpp), not against the
+// scan points: the model is sampled uniformly by area (rows every ~spacing of meridian arc), each
+// sample with the model's smooth normal and the area it stands for, so the covered fraction is a
+// share of AREA and a scan's noise does not fail random points (the red speckle of per-point PCA
+// normals). Fractions: coverage_fraction is the covered share of the MEASURED model area (what the
+// scan saw, small holes bridged); part_coverage_fraction the covered share of the whole model,
+// unscanned area included; unscanned_area_m2 says how much the scan did not see.
 //
 // Footprint model (plan/process.hpp). Continuous mode: between consecutive laser-on targets the galvo
 // line of length h, along tool y (across the direction of travel), is swept along tool x; a surface
@@ -9,21 +17,21 @@
 // +-focal_depth (an f-theta lens focuses on a plane), and the surface normal at p is within
 // max_incidence of the tool axis. The galvo's own scan angle (up to atan(h / 2L) = 9.5 deg at the
 // line's ends for h = 100, L = 300) is not counted: it is part of the process, tuned on a flat test
-// piece as the paper did (section 3); what the part's curvature adds to it is what is checked. Step mode: the h x w field (w along x) at each dwell target, same depth/incidence rule.
+// piece as the paper did (section 3); what the part's curvature adds to it is what is checked. Step
+// mode: the h x w field (w along x) at each dwell target, same depth/incidence rule.
 // A point's count is the number of distinct passes (layers; step mode: dwell targets) whose footprint
 // contains it, so the seam of a closed ring is not counted twice.
-// Fractions are shares of the cloud's points: the cloud is voxel-filtered, so near-uniform in area.
 //
-// Target quality: for each clean target the standoff error is the signed distance of the focal
-// point from the measured surface (the planner's SurfaceProbe: a robust quadric, aware of scan
-// gaps), the incidence the angle between the tool axis and the inward measured normal. A target over
-// a scan gap (a hole in the scan: its nearest point farther than twice the point spacing) has no
-// measured surface under it: it is counted as unmeasured (NaN) and reported, not judged.
+// Target quality: for EVERY clean target, the standoff error is the signed distance of the focal
+// point from the model (+ outside), the incidence the angle between the tool axis and the inward
+// model normal, and `target_measured` whether the scan measured the surface under it. Nothing is
+// "unmeasured and not judged": a target far from every scan point is judged against the model.
 #include <cstdint>
 #include <vector>
 
 #include "cleanpath/cloud/point_cloud.hpp"
 #include "cleanpath/plan/path.hpp"
+#include "cleanpath/plan/surface_model.hpp"
 #include "cleanpath/plan/process.hpp"
 #include "cleanpath/preprocess/neighbours.hpp"
 
@@ -44,22 +52,38 @@ struct ErrorStats {
 };
 
 struct CoverageResult {
-  std::vector<std::uint16_t> count;   ///< per cloud point: passes covering it
+  SurfaceSamples samples;                 ///< the model's area samples the fractions are computed on
+  std::vector<std::uint16_t> sample_count;  ///< per sample: passes covering it
+  std::vector<std::uint16_t> count;   ///< per cloud point: the count of its nearest model sample (report colours)
   std::vector<float> standoff_mm;     ///< per cloud point: depth from the nearest covering footprint's focal plane (NaN if uncovered)
-  double coverage_fraction = 0;       ///< share of points covered at least once
-  double overlap_fraction = 0;        ///< share covered more than once
-  double max_gap_mm = 0;              ///< 2 x the largest distance from an uncovered point to a covered one
-  ErrorStats standoff_error_mm;       ///< over clean targets: |focal point - measured surface|
+  double coverage_fraction = 0;       ///< covered share of the measured model area
+  double part_coverage_fraction = 0;  ///< covered share of the whole model area (unscanned included)
+  double overlap_fraction = 0;        ///< share of the measured area covered more than once
+  double max_gap_mm = 0;              ///< 2 x the largest distance from an uncovered measured sample to a covered one
+  double model_area_m2 = 0, measured_area_m2 = 0, unscanned_area_m2 = 0, covered_area_m2 = 0;
+  ErrorStats standoff_error_mm;       ///< over clean targets: |focal point - model surface|
   ErrorStats incidence_deg;           ///< over clean targets
-  std::size_t unmeasured_targets = 0;     ///< clean targets over a scan gap
-  std::vector<double> target_standoff_mm;  ///< per target (NaN for non-clean and unmeasured targets)
-  std::vector<double> target_incidence_deg;
+  std::size_t unmeasured_targets = 0;     ///< clean laser-on targets over unscanned surface
+  std::vector<double> target_standoff_mm;  ///< per target, signed, + outside (NaN for non-clean targets)
+  std::vector<double> target_incidence_deg;  ///< per target (NaN for non-clean targets)
+  std::vector<std::uint8_t> target_measured;  ///< per target: the surface under its focal point was scanned
 };
 
 /// Point normals of the whole cloud (eq. 16 per point, oriented outward as plan/normals.hpp).
 std::vector<Eigen::Vector3f> cloud_normals(const PointCloud& part_cloud, const NeighbourIndex& index, std::size_t k);
 
-/// Deterministic whatever the thread count.
+/// Footprint counts (file comment) of `path` on surface samples: `samples` holds their positions and
+/// unit outward normals, `sample_index` is over it. depth (optional): per sample, the depth from the
+/// nearest covering footprint's focal plane (NaN when uncovered). The oracle tests apply this same
+/// function to the simulator's true surface. Deterministic whatever the thread count.
+std::vector<std::uint16_t> footprint_counts(const PointCloud& samples, const NeighbourIndex& sample_index, const Path& path,
+                                            const CoverageParams& params, std::vector<float>* depth = nullptr);
+
+/// Coverage and target quality against `model` (file comment; part_cloud: the cloud the model was
+/// fitted to, for the per-point report colours). Deterministic whatever the thread count.
+CoverageResult simulate_coverage(const PointCloud& part_cloud, const SurfaceModel& model,
+                                 const Path& path, const CoverageParams& params);
+/// The same with the model fitted to part_cloud with default parameters.
 CoverageResult simulate_coverage(const PointCloud& part_cloud, const NeighbourIndex& index, const Path& path,
                                  const CoverageParams& params);
 

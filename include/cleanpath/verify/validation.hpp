@@ -6,13 +6,18 @@
 // Checks, per target:
 //  - finite: position, orientation (unit quaternion), speed;
 //  - reach: reachable by the robot and inside its joint limits (when the robot stage ran);
-//  - standoff: clean targets' focal point within standoff_tol_mm of the measured surface (the tool
-//    point therefore at L +- tol; verify/coverage.hpp measures it);
-//  - incidence: clean targets' tool axis within max_incidence of the measured surface normal
-//    (standoff and incidence are not judged over scan gaps, where nothing was measured: the coverage
-//    stage counts those targets as unmeasured and plan.json reports them);
+//  - standoff: clean targets' focal point within standoff_tol_mm of the part's surface model, on
+//    either side (the tool point therefore at L +- tol; verify/coverage.hpp measures it). Every
+//    clean target is judged: one with no standoff measured (NaN) is a violation, never skipped;
+//  - incidence: clean targets' tool axis within max_incidence of the model's surface normal;
+//  - unscanned: with the model, no laser-on (or dwelling) clean target over surface the scan did
+//    not measure, unless params.allow_unmeasured (plan.unscanned = revolve);
+//  - beam: with the model, the beam of a laser-on target, from the tool point to 5 mm before its
+//    focal point, never inside the part (a focal point behind the shell is fired THROUGH it);
 //  - clearance: no scan point closer than clearance_mm to the tool point or to the laser head's body,
 //    a cylinder of head_radius_mm from the tool point back along the tool axis for head_length_mm;
+//    with the model, the same for the model's surface (so a head inside the part is refused even
+//    where the scan has no point);
 //  - workspace: tool point and focal point inside the box (robot frame), when given.
 #include <Eigen/Geometry>
 #include <optional>
@@ -21,6 +26,7 @@
 
 #include "cleanpath/cloud/point_cloud.hpp"
 #include "cleanpath/plan/path.hpp"
+#include "cleanpath/plan/surface_model.hpp"
 #include "cleanpath/preprocess/neighbours.hpp"
 
 namespace cleanpath {
@@ -36,6 +42,7 @@ struct SafetyParams {
   double head_length_mm = 250;      ///< tool.head_length_mm
   double clearance_mm = 20;         ///< safety.clearance_mm
   std::optional<WorkspaceBox> workspace;  ///< safety.workspace
+  bool allow_unmeasured = false;    ///< plan.unscanned = revolve: laser on over unscanned surface allowed
 };
 
 /// Per target, what the robot stage found (absent: not evaluated).
@@ -46,7 +53,7 @@ struct TargetRobotCheck {
 
 struct Violation {
   std::size_t target = 0;
-  std::string check;   ///< finite | reach | limits | standoff | incidence | clearance | workspace
+  std::string check;   ///< finite | reach | limits | standoff | incidence | unscanned | beam | clearance | workspace
   std::string detail;  ///< one line with the numbers
 };
 
@@ -58,11 +65,14 @@ struct SafetyReport {
   std::string summary() const;
 };
 
-/// target_standoff_mm / target_incidence_deg: per target, NaN where not measured (verify/coverage).
-/// robot: per target or empty. Deterministic.
+/// target_standoff_mm / target_incidence_deg: per target (verify/coverage; NaN for a clean target is
+/// a violation). robot: per target or empty. model (optional): the part's surface model for the
+/// unscanned, beam and model-clearance checks; target_measured (optional, with the model): per
+/// target, whether the surface under it was scanned. Deterministic.
 SafetyReport check_plan(const PointCloud& part_cloud, const NeighbourIndex& index, const Path& path,
                         const std::vector<double>& target_standoff_mm, const std::vector<double>& target_incidence_deg,
                         const std::vector<TargetRobotCheck>& robot, const Eigen::Isometry3d& part_to_robot,
-                        const SafetyParams& params);
+                        const SafetyParams& params, const SurfaceModel* model = nullptr,
+                        const std::vector<std::uint8_t>* target_measured = nullptr);
 
 }  // namespace cleanpath
