@@ -134,17 +134,40 @@ int run_demo(const DemoArgs& a) {
   say(fmt::format("{:<16}cleaning targets vs the true surface: standoff error max {:.3f} mm, tool axis max {:.2f} deg "
                   "off the true normal",
                   "truth", worst_standoff, worst_axis));
+  // The reported coverage against the footprint on the TRUE surface (the samples the scan measured).
+  {
+    const ShapeSamples ts = sample_shape(scan.truth.shape, 3.0);
+    const Eigen::Isometry3d shape_to_part = part_to_shape.inverse();
+    PointCloud tc;
+    for (std::size_t i = 0; i < ts.positions.size(); ++i) {
+      tc.positions.push_back((shape_to_part * ts.positions[i]).cast<float>());
+      tc.normals.push_back((shape_to_part.linear() * ts.normals[i]).cast<float>());
+    }
+    const NeighbourIndex ti(tc);
+    const std::vector<std::uint16_t> cnt = footprint_counts(tc, ti, r.plan.path, coverage_params(run_job));
+    double meas = 0, cov = 0;
+    for (std::size_t i = 0; i < ts.positions.size(); ++i) {
+      const SurfaceModel::Projection pr = r.model->project(tc.positions[i].cast<double>());
+      if (!(pr.within && r.model->measured(pr.point))) continue;
+      meas += ts.area_mm2[i];
+      if (cnt[i]) cov += ts.area_mm2[i];
+    }
+    say(fmt::format("{:<16}coverage on the true surface {:.2f} % (reported {:.2f} %) of the scanned area", "truth",
+                    meas > 0 ? 100 * cov / meas : 0.0, 100 * r.coverage.coverage_fraction));
+  }
   const PlanMetrics& m = r.plan.metrics;
-  say(fmt::format("{:<16}{} layers, {} slices, {} targets; coverage {:.2f} %, overlap {:.2f} %, largest gap {:.1f} mm",
+  say(fmt::format("{:<16}{} layers, {} slices, {} targets; coverage {:.2f} % of the scanned area ({:.2f} % of the part), "
+                  "overlap {:.2f} %, largest gap {:.1f} mm",
                   "plan", r.slices.layers.size(), r.slices.slices.size(), m.targets, 100 * r.coverage.coverage_fraction,
-                  100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm));
+                  100 * r.coverage.part_coverage_fraction, 100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm));
   if (r.robot)
     say(fmt::format("{:<16}{}: {} region(s), {:.1f} % reachable, min |J5| {:.1f} deg, joint limit margin {:.1f} deg",
                     "robot", r.robot_setup.model, r.robot->ranges.size(), 100 * r.robot->reachable_fraction,
                     r.robot->min_j5_deg, r.robot->min_limit_margin_deg));
-  say(fmt::format("{:<16}TCP {:.2f} mm/s, {:.3f} m2 in {:.1f} min: {:.2f} m2/h (paper: 2.94 m2/h), utilisation {:.0f} %",
-                  "process", r.plan.rates.tcp_speed_mm_s, m.surface_area_m2, m.cycle_time_s / 60, m.efficiency_m2_per_h,
-                  100 * m.utilisation));
+  say(fmt::format("{:<16}TCP {:.2f} mm/s, {:.3f} m2 covered in {:.1f} min (cell cycle, part turns included): "
+                  "{:.2f} m2/h cell rate, {:.2f} m2/h laser-on (paper: 2.94 m2/h), utilisation {:.0f} %",
+                  "process", r.plan.rates.tcp_speed_mm_s, m.covered_area_m2, m.cell_cycle_time_s / 60,
+                  m.efficiency_m2_per_h, m.laser_on_rate_m2_per_h, 100 * m.utilisation));
   say(fmt::format("{:<16}{}", "safety", r.safety.summary()));
 
   // Every stage's output.

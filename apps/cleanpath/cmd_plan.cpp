@@ -39,19 +39,31 @@ std::string metrics_text(const JobResult& r) {
                    r.plan.layers.size(), m.targets, m.clean_targets);
   s += fmt::format("{:<16}centroid -> surface {:.2f} mm mean, {:.2f} mm max\n", "projection", m.mean_correction_mm,
                    m.max_correction_mm);
-  s += fmt::format("{:<16}{:.2f} % covered, {:.2f} % overlap, largest gap {:.1f} mm; standoff error max {:.3f} mm "
-                   "(rms {:.3f}), incidence max {:.2f} deg\n",
-                   "coverage", 100 * r.coverage.coverage_fraction, 100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm,
+  s += fmt::format("{:<16}fit RMS {:.2f} mm, point spacing {:.2f} mm, scan gaps over {:.0f} mm unscanned\n", "surface model",
+                   r.model ? r.model->fit_rms_mm() : 0.0, r.model ? r.model->spacing_mm() : 0.0,
+                   r.model ? r.model->gap_threshold_mm() : 0.0);
+  s += fmt::format("{:<16}{:.2f} % of the scanned area covered ({:.2f} % of the part, apex {:.1f} %), {:.2f} % overlap, "
+                   "largest gap {:.1f} mm; standoff error max {:.3f} mm (rms {:.3f}), incidence max {:.2f} deg\n",
+                   "coverage", 100 * r.coverage.coverage_fraction, 100 * r.coverage.part_coverage_fraction,
+                   100 * r.apex_coverage, 100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm,
                    r.coverage.standoff_error_mm.max, r.coverage.standoff_error_mm.rms, r.coverage.incidence_deg.max);
+  if (r.unscanned.area_m2 >= kReportedUnscannedM2)
+    s += fmt::format("{:<16}{}: {}\n", "UNSCANNED", describe(r.unscanned),
+                     r.unscanned_policy == UnscannedPolicy::skip     ? "NOT CLEANED (plan.unscanned = skip)"
+                     : r.unscanned_policy == UnscannedPolicy::refuse ? "refused (plan.unscanned = refuse)"
+                                                                     : "cleaned over the fitted model, NOT MEASURED");
   if (r.robot)
     s += fmt::format("{:<16}{}: {} region(s), {:.1f} % reachable, min |J5| {:.1f} deg, limit margin {:.1f} deg\n", "robot",
                      r.robot_setup.model, r.robot->ranges.size(), 100 * r.robot->reachable_fraction, r.robot->min_j5_deg,
                      r.robot->min_limit_margin_deg);
-  s += fmt::format("{:<16}TCP {:.2f} mm/s, area {:.3f} m2, cycle {:.0f} s ({:.1f} min), laser on {:.0f} s\n",
-                   "process", r.plan.rates.tcp_speed_mm_s, m.surface_area_m2, m.cycle_time_s, m.cycle_time_s / 60,
-                   m.clean_time_s);
-  s += fmt::format("{:<16}{:.2f} m2/h planned (ideal {:.2f} m2/h, paper measured 2.94 m2/h), utilisation {:.0f} %\n",
-                   "efficiency", m.efficiency_m2_per_h, m.ideal_area_rate_m2_per_h, 100 * m.utilisation);
+  s += fmt::format("{:<16}TCP {:.2f} mm/s, covered {:.3f} m2, robot cycle {:.0f} s, cell cycle {:.0f} s ({:.1f} min, "
+                   "region changes {:.0f} s), laser on {:.0f} s\n",
+                   "process", r.plan.rates.tcp_speed_mm_s, m.covered_area_m2, m.cycle_time_s, m.cell_cycle_time_s,
+                   m.cell_cycle_time_s / 60, m.region_change_s, m.clean_time_s);
+  s += fmt::format("{:<16}{:.2f} m2/h cell rate, {:.2f} m2/h laser-on (ideal {:.2f} m2/h, paper measured 2.94 m2/h), "
+                   "utilisation {:.0f} %\n",
+                   "efficiency", m.efficiency_m2_per_h, m.laser_on_rate_m2_per_h, m.ideal_area_rate_m2_per_h,
+                   100 * m.utilisation);
   s += fmt::format("{:<16}{}\n", "safety", r.safety.summary());
   return s;
 }

@@ -235,6 +235,18 @@ const std::vector<KeyDef>& keys() {
       {"plan.station_spacing_mm", "largest distance between surface stations the path is fitted through (mm)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.station_spacing_mm = positive(n, c); },
        [](const JobConfig& j) { return num(j.plan.station_spacing_mm); }},
+      {"plan.unscanned", "over surface the scan did not measure: skip (laser off there; rings become arcs over the "
+                         "scanned side), refuse (the safety gate refuses laser over it: exit 3) or revolve (clean it over "
+                         "the fitted surface of revolution, marked unmeasured)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         j.plan.unscanned = as_enum<UnscannedPolicy>(
+             n, c, {{"skip", UnscannedPolicy::skip}, {"refuse", UnscannedPolicy::refuse}, {"revolve", UnscannedPolicy::revolve}});
+       },
+       [](const JobConfig& j) { return unscanned_name(j.plan.unscanned); }},
+      {"plan.bridge_gap_mm", "scan holes up to this size are bridged by the surface model and cleaned; larger unscanned "
+                             "areas follow plan.unscanned (mm)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.bridge_gap_mm = positive(n, c); },
+       [](const JobConfig& j) { return num(j.plan.bridge_gap_mm); }},
       // ---- tool ----
       {"tool.focal_mm", "focal distance L from the laser head to the surface (paper eq. 18, mm)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.focal_mm = positive(n, c); },
@@ -365,6 +377,10 @@ const std::vector<KeyDef>& keys() {
       {"robot.max_regions", "most regions tried when robot.regions is 0",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.max_regions = int_at_least(n, c, 1); },
        [](const JobConfig& j) { return num(j.robot.max_regions); }},
+      {"robot.turn_time_s", "time to turn the part between two regions, counted in the cell cycle time and the cell "
+                            "rate (s; a manual turn by an operator ~120 s)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.turn_time_s = non_negative(n, c); },
+       [](const JobConfig& j) { return num(j.robot.turn_time_s); }},
       {"robot.turntable", "a turntable turns the part between regions (else the operator is asked to)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.turntable = as_bool(n, c); },
        [](const JobConfig& j) { return std::string(j.robot.turntable ? "true" : "false"); }},

@@ -1,5 +1,7 @@
 #include "cleanpath/job/pipeline.hpp"
 
+#include <fmt/format.h>
+
 #include <chrono>
 
 #include "cleanpath/align/align.hpp"
@@ -24,7 +26,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   // Every parameter first: a bad value stops before any work.
   validate(job.preprocess);
   validate(job.segment);
-  const PlanParams plan_params = effective_plan_params(job);
+  PlanParams plan_params = effective_plan_params(job);
   validate(plan_params);
   if (scan.empty()) fail(scan_name, "the scan has no points");
 
@@ -43,8 +45,13 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   r.slices = segment(r.part, job.segment);
   r.stages.push_back({"segment", r.part.size(), r.slices.slices.size(), since(t0)});
 
+  // One surface model of the part for the planner and the verifier (plan/surface_model.hpp).
   t0 = Clock::now();
   r.index = std::make_unique<NeighbourIndex>(r.part);
+  SurfaceModelParams mp;
+  mp.bridge_gap_mm = plan_params.bridge_gap_mm;
+  r.model = std::make_unique<SurfaceModel>(r.part, *r.index, mp);
+  plan_params.model = r.model.get();
   r.plan = plan_path(r.part, *r.index, r.slices, plan_params);
   r.stages.push_back({"plan", r.slices.slices.size(), r.plan.path.targets.size(), since(t0)});
 
@@ -59,32 +66,106 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   }
 
   t0 = Clock::now();
-  CoverageParams cp;
-  cp.mode = plan_params.process.mode;
-  cp.line_mm = plan_params.process.line_mm;
-  cp.field_w_mm = plan_params.process.field_w_mm;
-  cp.focal_depth_mm = plan_params.process.laser.focal_depth_mm;
-  cp.max_incidence_rad = plan_params.process.laser.max_incidence_rad;
-  cp.focal_mm = plan_params.focal_mm;
-  cp.normal_k = plan_params.points.normal_k;
-  r.coverage = simulate_coverage(r.part, *r.index, r.plan.path, cp);
-  std::vector<std::size_t> n(r.slices.layers.size(), 0), c(r.slices.layers.size(), 0);
-  for (std::size_t i = 0; i < r.part.size(); ++i) {
-    const auto layer = static_cast<std::size_t>(r.slices.slices[static_cast<std::size_t>(r.slices.point_slice[i])].layer);
-    ++n[layer];
-    if (r.coverage.count[i] > 0) ++c[layer];
+  const CoverageParams cp = coverage_params(job);
+  r.coverage = simulate_coverage(r.part, *r.model, r.plan.path, cp);
+  // Per layer (by height) and the apex band (top 5 % of the height): covered share of the measured area.
+  {
+    const SurfaceSamples& ss = r.coverage.samples;
+    const auto& layers = r.slices.layers;
+    std::vector<double> n(layers.size(), 0.0), c(layers.size(), 0.0);
+    const double top = r.model->top_z(), base = r.model->base_z();
+    const double apex_from = top - 0.05 * (top - base);
+    double an = 0, ac = 0;
+    for (std::size_t i = 0; i < ss.positions.size(); ++i) {
+      if (!ss.measured[i]) continue;
+      const double z = ss.positions[i].z(), a = ss.area_mm2[i];
+      const bool hit = r.coverage.sample_count[i] > 0;
+      std::size_t l = 0;
+      while (l + 1 < layers.size() && z >= layers[l].z_max) ++l;
+      if (!layers.empty()) n[l] += a, c[l] += hit ? a : 0.0;
+      if (z >= apex_from) an += a, ac += hit ? a : 0.0;
+    }
+    for (std::size_t l = 0; l < n.size(); ++l) r.layer_coverage.push_back(n[l] > 0 ? c[l] / n[l] : 0.0);
+    r.apex_coverage = an > 0 ? ac / an : 0.0;
+    r.unscanned = unscanned_summary(ss);
+    r.unscanned_policy = job.plan.unscanned;
+    if (r.unscanned.area_m2 >= kReportedUnscannedM2) {
+      const std::string what = job.plan.unscanned == UnscannedPolicy::skip      ? "NOT CLEANED (plan.unscanned = skip)"
+                               : job.plan.unscanned == UnscannedPolicy::refuse ? "refused (plan.unscanned = refuse)"
+                                                                                : "cleaned over the fitted surface of "
+                                                                                  "revolution, NOT MEASURED (plan.unscanned = revolve)";
+      r.plan.notes.push_back(fmt::format("unscanned: {}: {}", describe(r.unscanned), what));
+    }
   }
-  for (std::size_t l = 0; l < n.size(); ++l) r.layer_coverage.push_back(n[l] ? double(c[l]) / double(n[l]) : 0.0);
+
+  // Honest efficiency (issue 14): the area actually covered, over the cell's cycle: the robot's
+  // cycle plus, between regions, the move from one region's retract to the next one's approach (at
+  // travel speed, in the robot base frame) and the part's turn (robot.turn_time_s).
+  {
+    PlanMetrics& m = r.plan.metrics;
+    m.covered_area_m2 = r.coverage.covered_area_m2;
+    m.region_change_s = 0;
+    if (r.robot) {
+      const auto& ts = r.plan.path.targets;
+      for (std::size_t i = 1; i < ts.size(); ++i) {
+        if (ts[i].region == ts[i - 1].region) continue;
+        const double d = (r.robot->tcp_in_base(i).translation() - r.robot->tcp_in_base(i - 1).translation()).norm();
+        m.region_change_s += d / job.plan.travel_speed_mm_s + job.robot.turn_time_s;
+      }
+    }
+    m.cell_cycle_time_s = m.cycle_time_s + m.region_change_s;
+    m.efficiency_m2_per_h = m.cell_cycle_time_s > 0 ? m.covered_area_m2 / (m.cell_cycle_time_s / 3600) : 0.0;
+    m.laser_on_rate_m2_per_h = m.clean_time_s > 0 ? m.covered_area_m2 / (m.clean_time_s / 3600) : 0.0;
+    m.utilisation = m.cell_cycle_time_s > 0 ? m.clean_time_s / m.cell_cycle_time_s : 0.0;
+    if (r.robot) r.robot->plan.metrics = m;
+  }
 
   std::vector<TargetRobotCheck> rc;
   if (r.robot) {
     const RobotModel& model = robot_model(r.robot_setup.model);
     for (const TargetReach& t : r.robot->reach) rc.push_back({t.reachable, !t.reachable || within_limits(model, t.joints)});
   }
+  SafetyParams sp = safety_params(job);
+  sp.allow_unmeasured = job.plan.unscanned == UnscannedPolicy::revolve;
   r.safety = check_plan(r.part, *r.index, r.plan.path, r.coverage.target_standoff_mm, r.coverage.target_incidence_deg, rc,
-                        r.part_to_robot, safety_params(job));
+                        r.part_to_robot, sp, r.model.get(), &r.coverage.target_measured);
   r.stages.push_back({"verify", r.plan.path.targets.size(), r.safety.violations.size(), since(t0)});
   return r;
+}
+
+std::string describe(const UnscannedSummary& u) {
+  const double end = std::fmod(u.azimuth_end_deg, 360.0);
+  return fmt::format("{:.3f} m2 the scan did not measure (azimuth {:.0f}..{:.0f} deg{}, height {:.0f}..{:.0f} mm)", u.area_m2,
+                     u.azimuth_begin_deg, end, u.azimuth_end_deg > 360 ? " through 0" : "", u.z_min_mm, u.z_max_mm);
+}
+
+UnscannedSummary unscanned_summary(const SurfaceSamples& ss) {
+  UnscannedSummary u;
+  std::vector<char> bin(360, 0);
+  double zmin = 1e300, zmax = -1e300, area = 0;
+  for (std::size_t i = 0; i < ss.positions.size(); ++i) {
+    if (ss.measured[i]) continue;
+    const Eigen::Vector3f& p = ss.positions[i];
+    area += ss.area_mm2[i];
+    zmin = std::min(zmin, double(p.z())), zmax = std::max(zmax, double(p.z()));
+    double a = std::atan2(double(p.y()), double(p.x())) * 180 / 3.14159265358979323846;
+    if (a < 0) a += 360;
+    bin[static_cast<std::size_t>(std::min(359.0, std::floor(a)))] = 1;
+  }
+  if (area <= 0) return u;
+  u.area_m2 = area * 1e-6;
+  u.z_min_mm = zmin, u.z_max_mm = zmax;
+  // The azimuth range: the complement of the longest run of bins with no unscanned sample.
+  int best_len = 0, best_end = 0;
+  for (int start = 0; start < 360; ++start) {
+    if (bin[static_cast<std::size_t>(start)] || !bin[static_cast<std::size_t>((start + 359) % 360)]) continue;
+    int len = 0;
+    while (len < 360 && !bin[static_cast<std::size_t>((start + len) % 360)]) ++len;
+    if (len > best_len) best_len = len, best_end = start + len;
+  }
+  u.azimuth_begin_deg = best_end % 360;
+  u.azimuth_end_deg = u.azimuth_begin_deg + (360 - best_len);
+  return u;
 }
 
 RobotSetup robot_setup(const JobConfig& job, const Frame& frame) {
@@ -112,6 +193,19 @@ ToolData tool_data(const JobConfig& job) {
   t.mass_kg = job.tool.mass_kg;
   t.cog_mm = Eigen::Vector3d(0, 0, 0.5 * job.tool.head_length_mm);
   return t;
+}
+
+CoverageParams coverage_params(const JobConfig& job) {
+  const PlanParams pp = effective_plan_params(job);
+  CoverageParams cp;
+  cp.mode = pp.process.mode;
+  cp.line_mm = pp.process.line_mm;
+  cp.field_w_mm = pp.process.field_w_mm;
+  cp.focal_depth_mm = pp.process.laser.focal_depth_mm;
+  cp.max_incidence_rad = pp.process.laser.max_incidence_rad;
+  cp.focal_mm = pp.focal_mm;
+  cp.normal_k = pp.points.normal_k;
+  return cp;
 }
 
 SafetyParams safety_params(const JobConfig& job) {

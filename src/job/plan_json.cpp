@@ -101,6 +101,10 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
               {"laser", t.laser},
               {"fine", t.fine}};
     if (t.dwell_s > 0) e["dwell_s"] = t.dwell_s;
+    if (t.kind == TargetKind::clean && i < r.coverage.target_measured.size()) {
+      e["measured"] = r.coverage.target_measured[i] != 0;
+      if (std::isfinite(r.coverage.target_standoff_mm[i])) e["standoff_mm"] = r.coverage.target_standoff_mm[i];
+    }
     if (r.robot) {
       const TargetReach& tr = r.robot->reach[i];
       e["reachable"] = tr.reachable;
@@ -131,6 +135,10 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                   {"clean_time_s", m.clean_time_s},
                   {"clean_length_mm", m.clean_length_mm},
                   {"efficiency_m2_per_h", m.efficiency_m2_per_h},
+                  {"laser_on_rate_m2_per_h", m.laser_on_rate_m2_per_h},
+                  {"covered_area_m2", m.covered_area_m2},
+                  {"cell_cycle_time_s", m.cell_cycle_time_s},
+                  {"region_change_s", m.region_change_s},
                   {"ideal_area_rate_m2_per_h", m.ideal_area_rate_m2_per_h},
                   {"paper_efficiency_m2_per_h", 2.94},
                   {"utilisation", m.utilisation},
@@ -147,7 +155,22 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
   j["metrics"]["standoff_error_mm"] = {{"max", cv.standoff_error_mm.max}, {"rms", cv.standoff_error_mm.rms}};
   j["metrics"]["incidence_deg"] = {{"max", cv.incidence_deg.max}, {"rms", cv.incidence_deg.rms}};
   j["metrics"]["layer_coverage"] = r.layer_coverage;
+  j["metrics"]["apex_coverage"] = r.apex_coverage;
+  j["metrics"]["part_coverage_fraction"] = cv.part_coverage_fraction;
+  j["metrics"]["model_area_m2"] = cv.model_area_m2;
+  j["metrics"]["measured_area_m2"] = cv.measured_area_m2;
   j["metrics"]["unmeasured_targets"] = cv.unmeasured_targets;
+  j["metrics"]["unscanned_laser_off_targets"] = plan.unscanned_off_targets;
+  j["surface_model"] = {{"fit_rms_mm", r.model ? r.model->fit_rms_mm() : 0.0},
+                        {"point_spacing_mm", r.model ? r.model->spacing_mm() : 0.0},
+                        {"gap_threshold_mm", r.model ? r.model->gap_threshold_mm() : 0.0}};
+  j["unscanned"] = {{"area_m2", r.unscanned.area_m2},
+                    {"azimuth_begin_deg", r.unscanned.azimuth_begin_deg},
+                    {"azimuth_end_deg", r.unscanned.azimuth_end_deg},
+                    {"z_min_mm", r.unscanned.z_min_mm},
+                    {"z_max_mm", r.unscanned.z_max_mm},
+                    {"policy", unscanned_name(job.plan.unscanned)},
+                    {"arcs", plan.arcs_from_unscanned}};
   if (r.robot) {
     const RegionsResult& rb = *r.robot;
     j["metrics"]["reachable_fraction"] = rb.reachable_fraction;
@@ -179,10 +202,14 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
   for (const auto& n : plan.notes) notes.push_back(n);
   if (r.robot)
     for (const auto& n : r.robot->notes) notes.push_back(n);
+  if (plan.unscanned_off_targets > 0)
+    notes.push_back(fmt::format("{} cleaning targets lie over unscanned surface: laser off there (plan.unscanned = skip)",
+                                plan.unscanned_off_targets));
   if (cv.unmeasured_targets > 0)
-    notes.push_back(fmt::format("{} cleaning targets lie over scan gaps (holes in the scan): their standoff and incidence "
-                                "could not be measured, the path bridges the gap from the surface around it",
-                                cv.unmeasured_targets));
+    notes.push_back(fmt::format("{} laser-on cleaning targets lie over unscanned surface (beyond plan.bridge_gap_mm): "
+                                "judged against the fitted surface model{}",
+                                cv.unmeasured_targets,
+                                job.plan.unscanned == UnscannedPolicy::revolve ? " (plan.unscanned = revolve)" : ""));
   if (!job.robot.scan_to_robot) notes.push_back("no robot.calibration: reachability not checked and no robot program written");
   j["notes"] = notes;
   json jobj = json::object();

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/plan/bspline.hpp"
@@ -55,7 +56,17 @@ struct Station {
 };
 
 /// Stations between consecutive ones (plan.hpp, "Stations"), on the measured surface.
-std::vector<Station> densify(const std::vector<Station>& st, bool closed, double spacing, const SurfaceProbe& probe) {
+/// The measured surface at q (the probe), or over a scan gap the surface model's (when there is one).
+std::optional<Station> surface_station(const Eigen::Vector3d& q, const SurfaceProbe& probe, const SurfaceModel* model) {
+  const SurfaceProbe::Result pr = probe.probe(q);
+  if (!pr.in_gap) return Station{pr.point, pr.normal, -1};
+  if (!model) return std::nullopt;
+  const SurfaceModel::Projection mp = model->project(q);
+  return Station{mp.point, mp.normal, -1};
+}
+
+std::vector<Station> densify(const std::vector<Station>& st, bool closed, double spacing, const SurfaceProbe& probe,
+                             const SurfaceModel* model) {
   std::vector<Station> out;
   const std::size_t m = st.size();
   const std::size_t pairs = closed ? m : m - 1;
@@ -73,9 +84,8 @@ std::vector<Station> densify(const std::vector<Station>& st, bool closed, double
     for (int j = 1; j <= n; ++j) {
       const double f = double(j) / (n + 1);
       const double az = aza + f * daz, r = ra + f * (rb - ra), z = a.z() + f * (b.z() - a.z());
-      const SurfaceProbe::Result pr = probe.probe(Eigen::Vector3d(r * std::cos(az), r * std::sin(az), z));
-      // No station in a scan gap: nothing measured there to follow; the curve bridges it.
-      if (!pr.in_gap) out.push_back(Station{pr.point, pr.normal, -1});
+      // In a scan gap the model's surface (without a model no station: the curve bridges the gap).
+      if (auto s = surface_station(Eigen::Vector3d(r * std::cos(az), r * std::sin(az), z), probe, model)) out.push_back(*s);
     }
   }
   return out;
@@ -157,6 +167,15 @@ Pattern parse_pattern(const std::string& name) {
   if (name == "one_way") return Pattern::one_way;
   throw Error(fmt::format("plan.pattern = '{}' is not a pattern (serpentine, one_way)", name));
 }
+UnscannedPolicy parse_unscanned(const std::string& name) {
+  if (name == "skip") return UnscannedPolicy::skip;
+  if (name == "refuse") return UnscannedPolicy::refuse;
+  if (name == "revolve") return UnscannedPolicy::revolve;
+  throw Error(fmt::format("plan.unscanned = '{}' is not a policy (skip, refuse, revolve)", name));
+}
+std::string unscanned_name(UnscannedPolicy p) {
+  return p == UnscannedPolicy::skip ? "skip" : p == UnscannedPolicy::refuse ? "refuse" : "revolve";
+}
 std::string pattern_name(Pattern p) { return p == Pattern::serpentine ? "serpentine" : "one_way"; }
 LayerOrder parse_layer_order(const std::string& name) {
   if (name == "base_to_apex") return LayerOrder::base_to_apex;
@@ -188,6 +207,8 @@ void validate(const PlanParams& p) {
   require(std::isfinite(p.max_step_mm) && p.max_step_mm > 0, "plan.max_step_mm", p.max_step_mm, "must be > 0");
   require(std::isfinite(p.station_spacing_mm) && p.station_spacing_mm > 0, "plan.station_spacing_mm",
           p.station_spacing_mm, "must be > 0");
+  require(std::isfinite(p.bridge_gap_mm) && p.bridge_gap_mm >= 0 && p.bridge_gap_mm <= 1000, "plan.bridge_gap_mm",
+          p.bridge_gap_mm, "must be in [0, 1000] mm");
   require(p.points.normal_k >= 3, "plan.normal_k", static_cast<double>(p.points.normal_k), "must be >= 3");
   validate(p.process);
 }
@@ -241,14 +262,58 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
         if (reg.full() || a < reg.end) idx.push_back(static_cast<int>(i));
       }
       if (idx.empty()) continue;
+      // The layer's own range: the region, or (skip) the scanned arc of a ring (plan.hpp).
+      AzimuthRange lr = reg;
+      if (reg.full() && params.model && params.unscanned == UnscannedPolicy::skip && idx.size() >= 2) {
+        std::vector<int> by_az = idx;
+        std::stable_sort(by_az.begin(), by_az.end(), [&](int x, int y) {
+          return plan.points[static_cast<std::size_t>(x)].azimuth < plan.points[static_cast<std::size_t>(y)].azimuth;
+        });
+        std::size_t gi = 0;  // the largest azimuth gap follows by_az[gi]
+        double gap = -1;
+        for (std::size_t k = 0; k < by_az.size(); ++k) {
+          const double a0 = plan.points[static_cast<std::size_t>(by_az[k])].azimuth;
+          const double a1 = plan.points[static_cast<std::size_t>(by_az[(k + 1) % by_az.size()])].azimuth;
+          const double d = k + 1 < by_az.size() ? a1 - a0 : a1 + kTwoPi - a0;
+          if (d > gap + 1e-12) gap = d, gi = k;
+        }
+        const CleaningPoint& ga = plan.points[static_cast<std::size_t>(by_az[gi])];
+        const CleaningPoint& gb = plan.points[static_cast<std::size_t>(by_az[(gi + 1) % by_az.size()])];
+        // Probe the model across the gap every ~10 mm of arc: most of it unscanned -> cut there.
+        const double rad = 0.5 * (std::hypot(ga.point.x(), ga.point.y()) + std::hypot(gb.point.x(), gb.point.y()));
+        const int probes = std::max(3, static_cast<int>(gap * rad / 10));
+        int unscanned = 0;
+        for (int k = 1; k < probes; ++k) {
+          const double f = double(k) / probes;
+          const double az = ga.azimuth + f * gap;
+          const Eigen::Vector3d q(rad * std::cos(az), rad * std::sin(az), ga.point.z() + f * (gb.point.z() - ga.point.z()));
+          const SurfaceModel::Projection mp = params.model->project(q);
+          if (!params.model->measured(mp.point)) ++unscanned;
+        }
+        if (gap * rad > params.bridge_gap_mm && unscanned * 2 >= probes - 1) {
+          auto half_width = [&](const CleaningPoint& cp) {
+            if (cp.slice >= 0 && static_cast<std::size_t>(cp.slice) < slices.slices.size()) {
+              const Slice& sl = slices.slices[static_cast<std::size_t>(cp.slice)];
+              return 0.5 * (sl.angle_max - sl.angle_min);
+            }
+            return 0.0;
+          };
+          const double begin = gb.azimuth - std::min(half_width(gb), 0.25 * gap);
+          double end = ga.azimuth + std::min(half_width(ga), 0.25 * gap);
+          end = wrap_from(end, begin);
+          if (end <= begin) end += kTwoPi;
+          lr = AzimuthRange{begin, end};
+          ++plan.arcs_from_unscanned;
+        }
+      }
       std::stable_sort(idx.begin(), idx.end(), [&](int x, int y) {
-        return wrap_from(plan.points[static_cast<std::size_t>(x)].azimuth, reg.begin) <
-               wrap_from(plan.points[static_cast<std::size_t>(y)].azimuth, reg.begin);
+        return wrap_from(plan.points[static_cast<std::size_t>(x)].azimuth, lr.begin) <
+               wrap_from(plan.points[static_cast<std::size_t>(y)].azimuth, lr.begin);
       });
       LayerPlan lp;
       lp.layer = layer;
       lp.region = region;
-      lp.closed = reg.full();
+      lp.closed = lr.full();
       lp.reversed = reversed;
 
       // Stations in travel order.
@@ -277,8 +342,8 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
         // Region borders: the end cleaning poses turned about the axis to the border azimuths.
         const CleaningPoint& f = plan.points[static_cast<std::size_t>(idx.front())];
         const CleaningPoint& l = plan.points[static_cast<std::size_t>(idx.back())];
-        double da0 = reg.begin - wrap_from(f.azimuth, reg.begin);
-        double da1 = reg.end - wrap_from(l.azimuth, reg.begin);
+        double da0 = lr.begin - wrap_from(f.azimuth, lr.begin);
+        double da1 = lr.end - wrap_from(l.azimuth, lr.begin);
         // A border station closer than half a station spacing to the end cleaning point would kink the
         // curve (two tool points a few mm apart whose normals differ by noise): it goes half a spacing
         // past the end point instead, into the next region (a little overlap rather than a gap).
@@ -287,14 +352,14 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
         if (std::fabs(da0) > 1e-6 && -da0 < min_da_f) da0 = -min_da_f;
         if (std::fabs(da1) > 1e-6 && da1 < min_da_l) da1 = min_da_l;
         if (std::fabs(da0) > 1e-6) {
-          const SurfaceProbe::Result r = probe.probe(rot_z(da0) * f.point);
-          // In a scan gap, the end pose turned about the axis (exact for a surface of revolution).
-          st.insert(st.begin(), r.in_gap ? Station{rot_z(da0) * f.point, rot_z(da0) * f.normal, -1}
-                                         : Station{r.point, r.normal, -1});
+          // In a scan gap, the model's surface there, or without a model the end pose turned about
+          // the axis (exact for a surface of revolution).
+          const auto s = surface_station(rot_z(da0) * f.point, probe, params.model);
+          st.insert(st.begin(), s ? *s : Station{rot_z(da0) * f.point, rot_z(da0) * f.normal, -1});
         }
         if (std::fabs(da1) > 1e-6) {
-          const SurfaceProbe::Result r = probe.probe(rot_z(da1) * l.point);
-          st.push_back(r.in_gap ? Station{rot_z(da1) * l.point, rot_z(da1) * l.normal, -1} : Station{r.point, r.normal, -1});
+          const auto s = surface_station(rot_z(da1) * l.point, probe, params.model);
+          st.push_back(s ? *s : Station{rot_z(da1) * l.point, rot_z(da1) * l.normal, -1});
         }
         if (reversed) {
           std::reverse(st.begin(), st.end());
@@ -302,7 +367,7 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
         }
       }
 
-      if (!(lp.closed ? st.size() < 3 : st.size() < 2)) st = densify(st, lp.closed, params.station_spacing_mm, probe);
+      if (!(lp.closed ? st.size() < 3 : st.size() < 2)) st = densify(st, lp.closed, params.station_spacing_mm, probe, params.model);
 
       // Tool points (eq. 18).
       std::vector<Eigen::Vector3d> q;
@@ -417,6 +482,18 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
     }
   }
 
+  // Skip: no laser over surface the scan did not measure (plan.hpp, UnscannedPolicy).
+  if (params.model && params.unscanned == UnscannedPolicy::skip) {
+    for (Target& t : plan.path.targets) {
+      if (t.kind != TargetKind::clean || !(t.laser || t.dwell_s > 0)) continue;
+      const SurfaceModel::Projection mp = params.model->project(t.focus);
+      if (mp.within && params.model->measured(mp.point)) continue;
+      t.laser = false;
+      t.dwell_s = 0;
+      ++plan.unscanned_off_targets;
+    }
+  }
+
   // Metrics (module comment of process.hpp): times along the focal-point path.
   PlanMetrics& m = plan.metrics;
   std::vector<char> cleaned(plan.points.size(), 0);
@@ -447,8 +524,10 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
   m.ideal_area_rate_m2_per_h = plan.rates.area_rate_mm2_s * 1e-6 * 3600;
   m.efficiency_m2_per_h = m.cycle_time_s > 0 ? m.surface_area_m2 / (m.cycle_time_s / 3600) : 0.0;
   m.utilisation = m.cycle_time_s > 0 ? m.clean_time_s / m.cycle_time_s : 0.0;
+  m.cell_cycle_time_s = m.cycle_time_s;
   if (regions.size() > 1)
-    plan.notes.push_back(fmt::format("{} regions: the cycle time excludes turning the part between them",
+    plan.notes.push_back(fmt::format("{} regions: cycle_time_s is the robot's; cell_cycle_time_s adds the moves and "
+                                     "part turns between them (robot.turn_time_s)",
                                      regions.size()));
   return plan;
 }

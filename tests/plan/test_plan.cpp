@@ -224,7 +224,13 @@ TEST(PlanMetrics, CycleTimeAndEfficiencyAddUp) {
   EXPECT_NEAR(m.surface_area_m2, area * 1e-6, 1e-9);
   // The radome's lateral area (the scan misses the apex cap and the holes): within 10 %.
   EXPECT_NEAR(m.surface_area_m2, s.scan.truth.shape.area_mm2() * 1e-6, 0.1 * s.scan.truth.shape.area_mm2() * 1e-6);
-  EXPECT_NEAR(m.efficiency_m2_per_h, m.surface_area_m2 / t * 3600, 1e-9 * m.efficiency_m2_per_h);
+  // Honest efficiency: the area the footprint really covers, over the cell's cycle (one region here:
+  // no part turns) and over the laser-on time.
+  EXPECT_NEAR(m.covered_area_m2, s.result.coverage.covered_area_m2, 1e-12);
+  EXPECT_LT(m.covered_area_m2, s.scan.truth.shape.area_mm2() * 1e-6);
+  EXPECT_NEAR(m.cell_cycle_time_s, m.cycle_time_s, 1e-9);
+  EXPECT_NEAR(m.efficiency_m2_per_h, m.covered_area_m2 / t * 3600, 1e-9 * m.efficiency_m2_per_h);
+  EXPECT_NEAR(m.laser_on_rate_m2_per_h, m.covered_area_m2 / on * 3600, 1e-9 * m.laser_on_rate_m2_per_h);
   EXPECT_GT(m.utilisation, 0.5);
   EXPECT_LT(m.utilisation, 1.0);
   // Continuous mode cannot beat the ideal area rate.

@@ -34,6 +34,7 @@ struct RobotConfig {
   int regions = 0;      ///< 0 = as few as reach allows
   int max_regions = 8;
   bool turntable = false;
+  double turn_time_s = 120;  ///< robot.turn_time_s: time to turn the part between regions (cell cycle time)
 };
 /// tool.* beyond tool.focal_mm (which lives in PlanParams).
 struct ToolConfig {

@@ -22,6 +22,20 @@
 
 namespace cleanpath {
 
+/// What the scan did not measure (the model's support map, verify/coverage.hpp samples).
+struct UnscannedSummary {
+  double area_m2 = 0;
+  double azimuth_begin_deg = 0, azimuth_end_deg = 0;  ///< part frame; end > begin, end - begin <= 360
+  double z_min_mm = 0, z_max_mm = 0;
+};
+/// Summarises the unmeasured samples.
+UnscannedSummary unscanned_summary(const SurfaceSamples& samples);
+/// "0.812 m2 the scan did not measure (azimuth 95..283 deg, height 0..1146 mm)".
+std::string describe(const UnscannedSummary& u);
+/// Unscanned area below this (a few samples along the rim's edge) is kept in plan.json but not
+/// announced in the notes, the console and the program headers (m², = 10 cm²).
+inline constexpr double kReportedUnscannedM2 = 0.001;
+
 struct JobResult {
   std::string scan_name;    ///< the scan file (or a description), for reports and program headers
   std::size_t scan_points = 0;
@@ -30,12 +44,16 @@ struct JobResult {
   PointCloud part;          ///< the filtered cloud in the part frame
   Slices slices;
   std::unique_ptr<NeighbourIndex> index;  ///< over `part`, shared by planning and verification
+  std::unique_ptr<SurfaceModel> model;   ///< the part's surface model over `part` (plan and verify)
   Plan plan;
   Eigen::Isometry3d part_to_robot = Eigen::Isometry3d::Identity();  ///< identity until calibration
   RobotSetup robot_setup;
   std::optional<RegionsResult> robot;  ///< with a calibration: regions, reachability (plan is robot->plan)
   CoverageResult coverage;
-  std::vector<double> layer_coverage;  ///< per layer: share of its points covered at least once
+  std::vector<double> layer_coverage;  ///< per layer (by height): covered share of its measured model area
+  double apex_coverage = 0;            ///< the same for the top 5 % of the part's height
+  UnscannedSummary unscanned;
+  UnscannedPolicy unscanned_policy = UnscannedPolicy::skip;  ///< plan.unscanned the plan followed
   SafetyReport safety;
   std::vector<StageStats> stages;  ///< every stage's points in/out and wall time, in order
 };
@@ -44,6 +62,8 @@ struct JobResult {
 RobotSetup robot_setup(const JobConfig& job, const Frame& frame);
 /// The tool data of the programs.
 ToolData tool_data(const JobConfig& job);
+/// The footprint model's parameters (verify/coverage.hpp) of the job.
+CoverageParams coverage_params(const JobConfig& job);
 /// The safety gate's parameters.
 SafetyParams safety_params(const JobConfig& job);
 

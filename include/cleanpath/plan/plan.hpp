@@ -44,11 +44,22 @@
 #include "cleanpath/plan/cleaning_points.hpp"
 #include "cleanpath/plan/path.hpp"
 #include "cleanpath/plan/process.hpp"
+#include "cleanpath/plan/surface_model.hpp"
 #include "cleanpath/segment/segment.hpp"
 
 namespace cleanpath {
 
 enum class Pattern { serpentine, one_way };
+/// What to do over surface the scan did not measure (plan/surface_model.hpp, support map):
+///  - skip (default): laser off there; a ring whose layer has a large unscanned stretch becomes an
+///    open arc over the scanned side (the head does not travel round the blind side);
+///  - refuse: plan as the scan allows, and the safety gate refuses every laser-on target over
+///    unscanned surface (exit 3);
+///  - revolve: clean it too, over the fitted surface of revolution (a part known to be revolved);
+///    such targets are marked unmeasured and a warning says so.
+enum class UnscannedPolicy { skip, refuse, revolve };
+UnscannedPolicy parse_unscanned(const std::string& name);  ///< "skip" | "refuse" | "revolve"
+std::string unscanned_name(UnscannedPolicy p);
 enum class LayerOrder { base_to_apex, apex_to_base };
 Pattern parse_pattern(const std::string& name);       ///< "serpentine" | "one_way"
 std::string pattern_name(Pattern p);
@@ -73,6 +84,11 @@ struct PlanParams {
   double max_step_mm = 20;             ///< plan.max_step_mm
   double station_spacing_mm = 25;      ///< plan.station_spacing_mm: surface stations between cleaning points
   ProcessParams process;               ///< mode and laser
+  UnscannedPolicy unscanned = UnscannedPolicy::skip;  ///< plan.unscanned
+  double bridge_gap_mm = 30;           ///< plan.bridge_gap_mm (the model's support map)
+  /// Not a setting: the part's surface model the pipeline built (nullptr: stations in scan gaps are
+  /// skipped and no support map is applied, as before the model existed). Not owned.
+  const SurfaceModel* model = nullptr;
 };
 /// Throws Error naming the key for values out of range.
 void validate(const PlanParams& p);
@@ -82,8 +98,12 @@ struct PlanMetrics {
   double clean_length_mm = 0;   ///< focal-point path length with the laser on
   double cycle_time_s = 0;
   double clean_time_s = 0;      ///< laser on (moving or dwelling)
-  double efficiency_m2_per_h = 0;
+  double efficiency_m2_per_h = 0;   ///< the plan's slice area / robot cycle; the pipeline replaces it by the covered area / cell cycle
   double ideal_area_rate_m2_per_h = 0;
+  double covered_area_m2 = 0;       ///< verified: area the footprint actually covers (pipeline)
+  double laser_on_rate_m2_per_h = 0;  ///< covered area / laser-on time (pipeline)
+  double cell_cycle_time_s = 0;     ///< cycle_time_s + moves and part turns between regions (pipeline)
+  double region_change_s = 0;       ///< the part of cell_cycle_time_s spent between regions
   double utilisation = 0;       ///< clean_time / cycle_time
   std::size_t targets = 0, clean_targets = 0;
   double max_correction_mm = 0, mean_correction_mm = 0;  ///< centroid -> surface projection
@@ -109,6 +129,8 @@ struct Plan {
   ProcessRates rates;
   PlanMetrics metrics;
   std::vector<std::string> notes;
+  std::size_t unscanned_off_targets = 0;  ///< clean targets whose laser was switched off over unscanned surface
+  std::size_t arcs_from_unscanned = 0;    ///< layers cut from rings into arcs at an unscanned stretch
 };
 
 /// Plans the cleaning of `regions` (empty: one region, the whole circumference) in the part frame.
