@@ -83,6 +83,85 @@ double median_of(std::vector<double> v) {
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
+
+// A fit r ~ s R c + t of the pairs not in `skip`.
+struct Fit {
+  Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  double scale = 1;
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  Eigen::Vector3d apply(const Eigen::Vector3d& c) const { return scale * (r * c) + t; }
+};
+
+// U D V^T of the SVD of `m` with D = diag(1, 1, 1) but for the column of the smallest singular value,
+// which gets the sign making det = det_sign (+1: the nearest rotation, -1: the nearest improper
+// orthogonal matrix). Returns the singular values multiplied by D in `sd` (for Umeyama's scale).
+// Eigen's JacobiSVD sorts the singular values in decreasing order, so that column is the last; it
+// is looked up anyway, and ties go to the last (any choice is exact then).
+Eigen::Matrix3d orthogonal_part(const Eigen::Matrix3d& m, double det_sign, Eigen::Vector3d* sd = nullptr) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d sv = svd.singularValues();
+  int smallest = 2;
+  for (int k = 1; k >= 0; --k)
+    if (sv(k) < sv(smallest)) smallest = k;
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  const double det_uv = (svd.matrixU() * svd.matrixV().transpose()).determinant();
+  d(smallest, smallest) = (det_uv < 0) == (det_sign > 0) ? -1.0 : 1.0;
+  if (sd) *sd = d.diagonal().cwiseProduct(sv);
+  return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+// Kabsch / Umeyama (1991) over the pairs not skipped: centre both sets, H = sum (r - r̄)(c - c̄)^T,
+// R = U D V^T with det R = det_sign, s = tr(S D) / sum |c - c̄|^2 when with_scale (else 1),
+// t = r̄ - s R c̄.
+Fit fit_pairs(const std::vector<PointPair>& pairs, const std::vector<char>& skip, double det_sign, bool with_scale) {
+  Eigen::Vector3d cm = Eigen::Vector3d::Zero(), rm = Eigen::Vector3d::Zero();
+  double used = 0;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    if (!skip.empty() && skip[i]) continue;
+    cm += pairs[i].cloud;
+    rm += pairs[i].robot;
+    used += 1;
+  }
+  cm /= used;
+  rm /= used;
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  double var_c = 0;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    if (!skip.empty() && skip[i]) continue;
+    h += (pairs[i].robot - rm) * (pairs[i].cloud - cm).transpose();
+    var_c += (pairs[i].cloud - cm).squaredNorm();
+  }
+  Fit f;
+  Eigen::Vector3d sd;
+  f.r = orthogonal_part(h, det_sign, &sd);
+  if (with_scale && var_c > 0) f.scale = sd.sum() / var_c;
+  f.t = rm - f.scale * (f.r * cm);
+  return f;
+}
+
+// RMS of |fit(c) - r| over the pairs not skipped.
+double rms_of(const Fit& f, const std::vector<PointPair>& pairs, const std::vector<char>& skip) {
+  double ss = 0, used = 0;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    if (!skip.empty() && skip[i]) continue;
+    ss += (f.apply(pairs[i].cloud) - pairs[i].robot).squaredNorm();
+    used += 1;
+  }
+  return used > 0 ? std::sqrt(ss / used) : 0.0;
+}
+
+// A length for a message: 3 significant digits, whole mm from 100 mm, "< 0.001" for rounding noise.
+std::string mm(double x) {
+  if (x < 5e-4) return "< 0.001";
+  if (x >= 100) return fmt::format("{:.0f}", x);
+  return fmt::format("{:.3g}", x);
+}
+
+// "pair 4 (line 5)", or "pair 4" when the pair came from no file.
+std::string pair_name(const std::vector<PointPair>& pairs, std::size_t i) {
+  return pairs[i].line > 0 ? fmt::format("pair {} (line {})", i + 1, pairs[i].line) : fmt::format("pair {}", i + 1);
+}
+
 }  // namespace
 
 std::vector<PointPair> read_point_pairs(const fs::path& csv) {
@@ -127,12 +206,7 @@ std::vector<PointPair> read_point_pairs(const fs::path& csv) {
   return pairs;
 }
 
-Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) {
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-  return svd.matrixU() * d * svd.matrixV().transpose();
-}
+Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) { return orthogonal_part(m, +1.0); }
 
 Calibration calibrate(const std::vector<PointPair>& pairs, const std::string& origin) {
   const std::size_t n = pairs.size();
@@ -155,21 +229,13 @@ Calibration calibrate(const std::vector<PointPair>& pairs, const std::string& or
   check_not_collinear(pairs, true, origin);
   check_not_collinear(pairs, false, origin);
 
-  // Kabsch / Umeyama (no scale): R = U diag(1, 1, det(U V^T)) V^T of H = sum (r - r̄)(c - c̄)^T.
-  Eigen::Vector3d cm = Eigen::Vector3d::Zero(), rm = Eigen::Vector3d::Zero();
-  for (const auto& p : pairs) {
-    cm += p.cloud;
-    rm += p.robot;
-  }
-  cm /= static_cast<double>(n);
-  rm /= static_cast<double>(n);
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  for (const auto& p : pairs) h += (p.robot - rm) * (p.cloud - cm).transpose();
-  const Eigen::Matrix3d r = nearest_rotation(h);
+  // Kabsch / Umeyama (no scale): R = U diag(1, 1, det(U V^T)) V^T of H = sum (r - r̄)(c - c̄)^T,
+  // the -1 on the smallest singular value's column.
+  const Fit f = fit_pairs(pairs, {}, +1.0, false);
 
   Calibration c;
-  c.scan_to_robot.linear() = r;
-  c.scan_to_robot.translation() = rm - r * cm;
+  c.scan_to_robot.linear() = f.r;
+  c.scan_to_robot.translation() = f.t;
   double ss = 0;
   for (const auto& p : pairs) {
     const double e = (c.scan_to_robot * p.cloud - p.robot).norm();
@@ -179,9 +245,110 @@ Calibration calibrate(const std::vector<PointPair>& pairs, const std::string& or
   }
   c.rms_mm = std::sqrt(ss / static_cast<double>(n));
   c.median_mm = median_of(c.residuals_mm);
+  c.max_mm = *std::max_element(c.residuals_mm.begin(), c.residuals_mm.end());
   for (std::size_t i = 0; i < n; ++i)
     if (c.residuals_mm[i] > 3.0 * c.median_mm && c.residuals_mm[i] > kFlagFloorMm) c.flagged.push_back(static_cast<int>(i));
   return c;
+}
+
+CalibrationCheck check_calibration(const std::vector<PointPair>& pairs, const Calibration& c, double max_rms_mm) {
+  CalibrationCheck k;
+  const std::size_t n = pairs.size();
+  if (n < 3 || c.residuals_mm.size() != n) throw Error("check_calibration: the calibration is not of these pairs");
+  const Fit sim = fit_pairs(pairs, {}, +1.0, true);
+  k.similarity_scale = sim.scale;
+  k.similarity_rms_mm = rms_of(sim, pairs, {});
+  const Fit mirror = fit_pairs(pairs, {}, -1.0, false);
+  k.reflection_rms_mm = rms_of(mirror, pairs, {});
+  const bool over = !(c.rms_mm <= max_rms_mm);
+  if (!over && c.flagged.empty()) return k;
+  k.ok = false;
+
+  if (!over) {
+    // Within the limit, but some pairs stand out from the rest: name them.
+    std::string names;
+    for (const int i : c.flagged)
+      names += fmt::format("{}{} is {} mm off", names.empty() ? "" : ", ", pair_name(pairs, static_cast<std::size_t>(i)),
+                           mm(c.residuals_mm[static_cast<std::size_t>(i)]));
+    k.problem = fmt::format("calibration RMS {} mm is within the limit {} mm, but {} pair(s) fit worse than 3x the "
+                            "median residual {} mm: {}: mistyped or mis-picked?",
+                            mm(c.rms_mm), mm(max_rms_mm), c.flagged.size(), mm(c.median_mm), names);
+    return k;
+  }
+  const std::string head = fmt::format("calibration RMS {} mm is above the limit {} mm", mm(c.rms_mm), mm(max_rms_mm));
+
+  // (a) Units: the pairs fit far better with a scale, and the scale is a unit ratio.
+  struct UnitRatio {
+    double scale;
+    const char* what;
+  };
+  static constexpr UnitRatio kRatios[] = {{1000.0, "the scan side looks like metres"},
+                                          {0.001, "the robot side looks like metres"},
+                                          {25.4, "the scan side looks like inches"},
+                                          {1.0 / 25.4, "the robot side looks like inches"}};
+  if (k.similarity_rms_mm < c.rms_mm / 5) {
+    for (const UnitRatio& u : kRatios) {
+      if (std::abs(k.similarity_scale / u.scale - 1) >= 0.02) continue;
+      const bool scan_side = u.scale > 1;
+      std::string fix = scan_side ? "give the scan columns in mm, or say their unit with --units"
+                                  : "give the robot columns in mm";
+      if (c.scan_units != "mm") fix += fmt::format(" (the scan columns were scaled from {} by --units: is that their unit?)", c.scan_units);
+      k.problem = fmt::format("{}: {} (best-fit scale {:.4g}, which fits with RMS {} mm): {}", head, u.what,
+                              k.similarity_scale, mm(k.similarity_rms_mm), fix);
+      return k;
+    }
+  }
+
+  // (b) A mirrored frame: an improper fit (a reflection) explains the pairs, a rotation cannot.
+  Eigen::Vector3d cm = Eigen::Vector3d::Zero();
+  for (const auto& p : pairs) cm += p.cloud;
+  cm /= static_cast<double>(n);
+  double spread = 0;
+  for (const auto& p : pairs) spread += (p.cloud - cm).squaredNorm();
+  spread = std::sqrt(spread / static_cast<double>(n));
+  if (k.reflection_rms_mm < c.rms_mm / 5 && k.reflection_rms_mm < 0.01 * spread) {
+    k.problem = fmt::format("{}: the scan frame looks mirrored (a reflection fits with RMS {} mm): one scan axis is "
+                            "flipped (a left-handed export?); a robot cannot undo a mirror",
+                            head, mm(k.reflection_rms_mm));
+    return k;
+  }
+
+  // (c) A few bad pairs: take the worst out (at most 3, keeping 4) until the rest fit the limit.
+  std::vector<char> skip(n, 0);
+  std::vector<std::size_t> removed;
+  std::vector<double> residual = c.residuals_mm;
+  Fit rest;
+  double rest_rms = c.rms_mm;
+  while (removed.size() < 3 && n - removed.size() > 4 && rest_rms > max_rms_mm) {
+    std::size_t worst = n;
+    for (std::size_t i = 0; i < n; ++i)
+      if (!skip[i] && (worst == n || residual[i] > residual[worst])) worst = i;
+    skip[worst] = 1;
+    removed.push_back(worst);
+    rest = fit_pairs(pairs, skip, +1.0, false);
+    rest_rms = rms_of(rest, pairs, skip);
+    for (std::size_t i = 0; i < n; ++i) residual[i] = (rest.apply(pairs[i].cloud) - pairs[i].robot).norm();
+  }
+  if (!removed.empty() && rest_rms <= max_rms_mm) {
+    std::string names;
+    for (std::size_t j = 0; j < removed.size(); ++j)
+      names += fmt::format("{}{} is {} mm off", j == 0 ? "" : j + 1 == removed.size() ? " and " : ", ",
+                           pair_name(pairs, removed[j]), mm(residual[removed[j]]));
+    k.problem = fmt::format("{}: {} (the other {} pairs fit with RMS {} mm): mistyped or mis-picked?", head, names,
+                            n - removed.size(), mm(rest_rms));
+    return k;
+  }
+  // No few pairs explain it: the worst residuals of the full fit.
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return c.residuals_mm[a] > c.residuals_mm[b]; });
+  std::string names;
+  for (std::size_t j = 0; j < std::min<std::size_t>(3, n); ++j)
+    names += fmt::format("{}{} {} mm", j ? ", " : "", pair_name(pairs, order[j]), mm(c.residuals_mm[order[j]]));
+  k.problem = fmt::format("{}: the misfit is spread over the pairs (median residual {} mm; worst {}): noisy or "
+                          "inconsistent pairs (the part moved, a wrong TCP, frames mixed up)?",
+                          head, mm(c.median_mm), names);
+  return k;
 }
 
 std::string calibration_to_yaml(const Calibration& c) {
@@ -191,7 +358,10 @@ std::string calibration_to_yaml(const Calibration& c) {
       "# p_robot = M * p_scan; rows of the 4x4 matrix\n"
       "scan_to_robot:\n";
   for (int i = 0; i < 4; ++i) s += fmt::format("  - [{}, {}, {}, {}]\n", m(i, 0), m(i, 1), m(i, 2), m(i, 3));
-  s += fmt::format("rms_mm: {}\nmedian_mm: {}\npairs: {}\nresiduals_mm: [", c.rms_mm, c.median_mm, c.residuals_mm.size());
+  s += fmt::format("rms_mm: {}\nmax_residual_mm: {}\nmedian_mm: {}\npairs: {}\n", c.rms_mm, c.max_mm, c.median_mm,
+                   c.residuals_mm.size());
+  s += fmt::format("# unit the pairs' scan columns were given in (scaled to mm before the fit)\nscan_units: {}\nresiduals_mm: [",
+                   c.scan_units);
   for (std::size_t i = 0; i < c.residuals_mm.size(); ++i) s += fmt::format("{}{}", i ? ", " : "", c.residuals_mm[i]);
   s += "]\nlines: [";
   for (std::size_t i = 0; i < c.lines.size(); ++i) s += fmt::format("{}{}", i ? ", " : "", c.lines[i]);
@@ -226,7 +396,7 @@ Eigen::Isometry3d parse_matrix4(const std::vector<double>& v, const std::string&
   return t;
 }
 
-Eigen::Isometry3d read_calibration(const fs::path& yaml) {
+CalibrationFile read_calibration_file(const fs::path& yaml) {
   std::error_code ec;
   if (!fs::is_regular_file(yaml, ec)) throw Error(yaml, "calibration file not found");
   const MappedFile file(yaml);
@@ -258,7 +428,34 @@ Eigen::Isometry3d read_calibration(const fs::path& yaml) {
   } else {
     for (const auto& x : m) number(x);
   }
-  return parse_matrix4(v, yaml.string());
+  CalibrationFile out;
+  out.scan_to_robot = parse_matrix4(v, yaml.string());
+  // The recorded quality (cleanpath calibrate since issue 14; older and hand-written files may lack it).
+  const auto quality = [&](const char* key, double lo) -> std::optional<double> {
+    const YAML::Node q = root[key];
+    if (!q || q.IsNull()) return std::nullopt;
+    double x = 0;
+    bool is_number = q.IsScalar();
+    if (is_number) {
+      try {
+        x = q.as<double>();
+      } catch (const YAML::Exception&) {
+        is_number = false;
+      }
+    }
+    if (!is_number) throw Error(yaml, fmt::format("{}: expected a number", key), mark(q));
+    if (!std::isfinite(x) || x < lo) throw Error(yaml, fmt::format("{}: must be a finite number >= {}, got {}", key, lo, q.Scalar()), mark(q));
+    return x;
+  };
+  out.rms_mm = quality("rms_mm", 0.0);
+  out.max_residual_mm = quality("max_residual_mm", 0.0);
+  if (const auto p = quality("pairs", 3.0)) {
+    if (*p != std::floor(*p) || *p > 1e15) throw Error(yaml, fmt::format("pairs: expected a whole number, got {}", *p), mark(root["pairs"]));
+    out.pairs = static_cast<std::uint64_t>(*p);
+  }
+  return out;
 }
+
+Eigen::Isometry3d read_calibration(const fs::path& yaml) { return read_calibration_file(yaml).scan_to_robot; }
 
 }  // namespace cleanpath

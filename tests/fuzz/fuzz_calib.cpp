@@ -1,6 +1,7 @@
-// libFuzzer target: the calibration inputs: point-pair CSV (read_point_pairs + calibrate) and
-// calib.yaml (read_calibration). Bad bytes may only produce cleanpath::Error; a calibration that is
-// computed must be a proper rigid transform with finite residuals.
+// libFuzzer target: the calibration inputs: point-pair CSV (read_point_pairs + calibrate +
+// check_calibration) and calib.yaml (read_calibration_file). Bad bytes may only produce
+// cleanpath::Error; a calibration that is computed must be a proper rigid transform with finite
+// residuals, and its check must give a reason when it refuses.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,7 +18,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       std::fprintf(stderr, "fuzz: calibration not rigid (det %g) or rms not finite\n", det);
       std::abort();
     }
+    const cleanpath::CalibrationCheck k = cleanpath::check_calibration(pairs, c);  // its diagnosis fits too
+    if (!std::isfinite(k.reflection_rms_mm) || (!k.ok && k.problem.empty())) {
+      std::fprintf(stderr, "fuzz: calibration check without a finite reflection fit or a reason\n");
+      std::abort();
+    }
   });
-  cleanpath::fuzz::run([&] { (void)cleanpath::read_calibration(cleanpath::fuzz::input_file(data, size, ".yaml")); });
+  cleanpath::fuzz::run([&] { (void)cleanpath::read_calibration_file(cleanpath::fuzz::input_file(data, size, ".yaml")); });
   return 0;
 }

@@ -5,9 +5,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <numbers>
 
@@ -131,6 +134,143 @@ TEST(Calibration, ReflectionIsNeverReturned) {
   const Calibration c = calibrate(pairs);
   EXPECT_NEAR(c.scan_to_robot.linear().determinant(), 1.0, 1e-12);
   EXPECT_GT(c.rms_mm, 10.0);
+}
+
+// ---- Kabsch's det correction (D = diag(1, 1, det(U V^T))) on nearly coplanar pairs ----
+//
+// Six points within 0.5 mm of a plane, as an integrator picks them on a flat fixture. The robot
+// side errs along the plane's normal (touch-up probing errs most along the surface normal) by
+// -2 z_i, mirroring each point's offset from the plane, plus 0.05 mm in any direction: then
+// det(H) < 0, so the D correction decides the answer. Put on the smallest singular value (the
+// normal) it gives the true rotation within a first-order bound from the errors; put on either
+// other axis it also gives det R = +1, but a rotation ~180 degrees off.
+struct CoplanarCase {
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+  std::vector<PointPair> pairs;
+  double max_error_mm = 0;  ///< largest |robot_i - truth * cloud_i|
+};
+
+CoplanarCase coplanar_case(std::uint64_t seed, double offset_scale = 1.0) {
+  CoplanarCase k;
+  k.truth.linear() = Eigen::AngleAxisd(2.1, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
+  k.truth.translation() = Eigen::Vector3d(1850, -320, 410);
+  // A tilted plane through the fixture: in-plane axes u, v, normal w.
+  const Eigen::Matrix3d plane = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  const double z[6] = {0.3, -0.4, 0.5, -0.2, 0.1, -0.5};
+  for (int i = 0; i < 6; ++i) {
+    const double a = 2 * kPi * i / 6 + 0.2 * (i % 2);
+    const double r = 400 + 60 * (i % 3);
+    const double zi = offset_scale * z[i];
+    const Eigen::Vector3d local(r * std::cos(a), r * std::sin(a), zi);
+    const Eigen::Vector3d c = plane * local + Eigen::Vector3d(40, -25, 900);
+    Eigen::Vector3d e;
+    for (int d = 0; d < 3; ++d) e[d] = 0.05 / std::sqrt(3.0) * (2 * unit_double(splitmix64(seed++)) - 1);
+    const Eigen::Vector3d err = k.truth.linear() * (plane * Eigen::Vector3d(0, 0, -2 * zi)) + e;
+    k.pairs.push_back({c, k.truth * c + err, static_cast<std::uint64_t>(i + 2)});
+    k.max_error_mm = std::max(k.max_error_mm, err.norm());
+  }
+  return k;
+}
+
+// H = sum (r - r̄)(c - c̄)^T, computed here independently of the library.
+Eigen::Matrix3d cross_covariance(const std::vector<PointPair>& pairs) {
+  Eigen::Vector3d cm = Eigen::Vector3d::Zero(), rm = Eigen::Vector3d::Zero();
+  for (const auto& p : pairs) {
+    cm += p.cloud;
+    rm += p.robot;
+  }
+  cm /= static_cast<double>(pairs.size());
+  rm /= static_cast<double>(pairs.size());
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (const auto& p : pairs) h += (p.robot - rm) * (p.cloud - cm).transpose();
+  return h;
+}
+
+// First-order bound on the rotation error of a least-squares rigid fit with errors |e_i| <= e_max:
+// dtheta = J^-1 sum c_i x e_i (c_i centred, J = sum |c_i|^2 I - c_i c_i^T), so
+// |dtheta| <= e_max sum |c_i| / lambda_min(J) (the translation takes the mean error, which adds
+// nothing to sum c_i x e_i). The second-order terms are of relative size e / lever ~ 3e-3: 10 % on
+// top covers them.
+double rotation_bound_deg(const std::vector<PointPair>& pairs, double e_max) {
+  Eigen::Vector3d cm = Eigen::Vector3d::Zero();
+  for (const auto& p : pairs) cm += p.cloud;
+  cm /= static_cast<double>(pairs.size());
+  Eigen::Matrix3d j = Eigen::Matrix3d::Zero();
+  double lever = 0;
+  for (const auto& p : pairs) {
+    const Eigen::Vector3d c = p.cloud - cm;
+    j += c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose();
+    lever += c.norm();
+  }
+  const double lambda_min = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(j).eigenvalues()(0);
+  return 1.1 * e_max * lever / lambda_min * 180 / kPi;
+}
+
+TEST(CalibrationKabsch, NearlyCoplanarPairsWithNegativeDetHGiveTheTrueRotation) {
+  const CoplanarCase k = coplanar_case(3);
+  const Eigen::Matrix3d h = cross_covariance(k.pairs);
+  ASSERT_LT(h.determinant(), 0) << "the case must exercise the det(H) < 0 correction";
+  const double tol_deg = rotation_bound_deg(k.pairs, k.max_error_mm);
+  ASSERT_LT(tol_deg, 0.5);  // the bound is tight enough to tell a right answer from a wrong one
+  const Calibration c = calibrate(k.pairs);
+  EXPECT_NEAR(c.scan_to_robot.linear().determinant(), 1.0, 1e-12);
+  EXPECT_LT(angle_deg(c.scan_to_robot.linear(), k.truth.linear()), tol_deg) << "bound " << tol_deg << " deg";
+  for (const auto& p : k.pairs) EXPECT_LT((c.scan_to_robot * p.cloud - k.truth * p.cloud).norm(), 2 * k.max_error_mm);
+  EXPECT_LT(c.rms_mm, k.max_error_mm);
+}
+
+// The test above is sensitive: the same D on the largest or the middle singular value's column
+// also gives det R = +1 (so a det check alone passes) but misses the rotation by far more than
+// the bound (it turns it ~180 degrees about a singular vector).
+TEST(CalibrationKabsch, DOnAnyOtherAxisWouldFailTheCoplanarTest) {
+  const CoplanarCase k = coplanar_case(3);
+  const Eigen::Matrix3d h = cross_covariance(k.pairs);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d sv = svd.singularValues();
+  ASSERT_GT(sv(0), sv(1));
+  ASSERT_GT(sv(1), 100 * sv(2));  // nearly coplanar: one singular value far below the others
+  const double tol_deg = rotation_bound_deg(k.pairs, k.max_error_mm);
+  const double det_uv = (svd.matrixU() * svd.matrixV().transpose()).determinant();
+  ASSERT_LT(det_uv, 0);
+  for (int axis = 0; axis < 3; ++axis) {
+    SCOPED_TRACE(axis);
+    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+    d(axis, axis) = det_uv;
+    const Eigen::Matrix3d r = svd.matrixU() * d * svd.matrixV().transpose();
+    EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+    const double err = angle_deg(r, k.truth.linear());
+    if (axis == 2) {
+      EXPECT_LT(err, tol_deg);
+      EXPECT_LT((r - calibrate(k.pairs).scan_to_robot.linear()).cwiseAbs().maxCoeff(), 1e-12);  // what the library does
+    } else {
+      EXPECT_GT(err, 90.0) << "the wrong axis must be detectably wrong";
+    }
+  }
+  // nearest_rotation (also used on parsed matrices) takes the same branch.
+  EXPECT_LT(angle_deg(nearest_rotation(h), k.truth.linear()), tol_deg);
+}
+
+// Many nearly coplanar cases (within 0.025 mm of the plane) with isotropic noise up to 0.3 mm, far
+// larger than the offsets: det(H) takes both signs, and every fit is within its bound.
+TEST(CalibrationKabsch, NearlyCoplanarWithIsotropicNoiseEitherSignOfDetH) {
+  int negative = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    SCOPED_TRACE(seed);
+    CoplanarCase k = coplanar_case(seed * 1000, 0.05);
+    std::uint64_t st = seed;
+    k.max_error_mm = 0;
+    for (auto& p : k.pairs) {
+      Eigen::Vector3d e;
+      for (int d = 0; d < 3; ++d) e[d] = 0.3 / std::sqrt(3.0) * (2 * unit_double(splitmix64(st++)) - 1);
+      p.robot = k.truth * p.cloud + e;
+      k.max_error_mm = std::max(k.max_error_mm, e.norm());
+    }
+    if (cross_covariance(k.pairs).determinant() < 0) ++negative;
+    const Calibration c = calibrate(k.pairs);
+    EXPECT_LT(angle_deg(c.scan_to_robot.linear(), k.truth.linear()), rotation_bound_deg(k.pairs, k.max_error_mm));
+  }
+  EXPECT_GT(negative, 0) << "no case exercised det(H) < 0";
+  EXPECT_LT(negative, 40);
 }
 
 // Degenerate input, read from a file: an Error naming the file and the line.
@@ -274,6 +414,158 @@ TEST(Calibration, ParseMatrix4ValidatesAndOrthonormalises) {
   rejects(nan, "not finite");
 }
 
+// ---- quality: refusing a calibration, with its likely cause ----
+
+// The number after `prefix` in `text` (NaN when absent).
+double number_after(const std::string& text, const std::string& prefix) {
+  const auto k = text.find(prefix);
+  if (k == std::string::npos) return std::nan("");
+  return std::strtod(text.c_str() + k + prefix.size(), nullptr);
+}
+
+bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+TEST(CalibrationCheck, CleanPairsWithTenthMmNoisePass) {
+  for (std::uint64_t seed : {7u, 99u, 12345u, 4242u}) {
+    SCOPED_TRACE(seed);
+    const auto pairs = make_pairs(paper_truth(), 0.1, seed);
+    const Calibration c = calibrate(pairs);
+    const CalibrationCheck k = check_calibration(pairs, c);
+    EXPECT_TRUE(k.ok) << k.problem;
+    EXPECT_TRUE(k.problem.empty());
+    EXPECT_LT(c.rms_mm, 0.1);
+    EXPECT_NEAR(k.similarity_scale, 1.0, 1e-3);   // 0.1 mm over a 600 mm dome
+    EXPECT_GT(k.reflection_rms_mm, 100.0);        // a mirror of a dome fits nowhere near
+  }
+}
+
+// One pair mistyped by 30 mm (the issue's case: RMS ~8 mm, focal points ~8 mm off the part).
+TEST(CalibrationCheck, AMistypedPairIsRefusedNamingItsLine) {
+  auto pairs = make_pairs(paper_truth(), 0.05);
+  pairs[3].robot.x() += 30;  // pair 4, line 5
+  const Calibration c = calibrate(pairs);
+  EXPECT_GT(c.rms_mm, 5.0);
+  const CalibrationCheck k = check_calibration(pairs, c);
+  EXPECT_FALSE(k.ok);
+  EXPECT_TRUE(has(k.problem, "above the limit 0.5 mm")) << k.problem;
+  EXPECT_TRUE(has(k.problem, "mistyped or mis-picked")) << k.problem;
+  // Its distance from the fit of the other nine is the typo, within the noise (0.05 mm on each
+  // side of the pair, and the other nine's fit error there, also of order 0.05 mm).
+  EXPECT_NEAR(number_after(k.problem, "pair 4 (line 5) is "), 30.0, 0.2) << k.problem;
+  EXPECT_LT(number_after(k.problem, "fit with RMS "), 0.05) << k.problem;
+  EXPECT_EQ(k.problem.find("pair 4 (line 5)"), k.problem.rfind("pair ")) << "only the bad pair is named: " << k.problem;
+}
+
+TEST(CalibrationCheck, TwoBadPairsAreBothNamed) {
+  auto pairs = make_pairs(paper_truth(), 0.05);
+  pairs[1].robot.z() -= 12;
+  pairs[7].cloud.y() += 40;
+  const CalibrationCheck k = check_calibration(pairs, calibrate(pairs));
+  EXPECT_FALSE(k.ok);
+  EXPECT_NEAR(number_after(k.problem, "pair 8 (line 9) is "), 40.0, 0.3) << k.problem;
+  EXPECT_NEAR(number_after(k.problem, "pair 2 (line 3) is "), 12.0, 0.3) << k.problem;
+  EXPECT_TRUE(has(k.problem, "the other 8 pairs")) << k.problem;
+}
+
+TEST(CalibrationCheck, UnitMixUpsAreNamed) {
+  const auto base = make_pairs(paper_truth(), 0.05);
+  struct Mix {
+    double robot_factor, cloud_factor, scale;
+    const char* says;
+  };
+  for (const Mix& m : {Mix{0.001, 1, 0.001, "the robot side looks like metres"},
+                       Mix{1, 0.001, 1000, "the scan side looks like metres"},
+                       Mix{1, 1 / 25.4, 25.4, "the scan side looks like inches"},
+                       Mix{1 / 25.4, 1, 1 / 25.4, "the robot side looks like inches"}}) {
+    SCOPED_TRACE(m.says);
+    auto pairs = base;
+    for (auto& p : pairs) {
+      p.robot *= m.robot_factor;
+      p.cloud *= m.cloud_factor;
+    }
+    const Calibration c = calibrate(pairs);
+    const CalibrationCheck k = check_calibration(pairs, c);
+    EXPECT_FALSE(k.ok);
+    EXPECT_TRUE(has(k.problem, m.says)) << k.problem;
+    // The 0.05 mm noise (in whatever unit the robot side has) changes the scale by ~1e-4.
+    EXPECT_NEAR(k.similarity_scale / m.scale, 1.0, 1e-3);
+    EXPECT_TRUE(has(k.problem, fmt::format("best-fit scale {:.4g}", k.similarity_scale))) << k.problem;
+  }
+}
+
+TEST(CalibrationCheck, AMirroredScanFrameIsNamed) {
+  auto pairs = make_pairs(paper_truth(), 0.05);
+  for (auto& p : pairs) p.cloud.x() = -p.cloud.x();  // a left-handed scanner export
+  const Calibration c = calibrate(pairs);
+  EXPECT_GT(c.rms_mm, 100.0);
+  EXPECT_NEAR(c.scan_to_robot.linear().determinant(), 1.0, 1e-12);
+  const CalibrationCheck k = check_calibration(pairs, c);
+  EXPECT_FALSE(k.ok);
+  EXPECT_TRUE(has(k.problem, "the scan frame looks mirrored")) << k.problem;
+  EXPECT_LT(k.reflection_rms_mm, 0.05);  // the mirror explains the pairs to within the noise
+  EXPECT_NEAR(number_after(k.problem, "a reflection fits with RMS "), k.reflection_rms_mm, 1e-3 + 1e-2 * k.reflection_rms_mm);
+}
+
+// Within the limit, but one pair stands out (3x the median): refused, and that pair is named.
+TEST(CalibrationCheck, AFlaggedPairIsRefusedEvenWithinTheRmsLimit) {
+  auto pairs = make_pairs(paper_truth(), 0.01);
+  pairs[6].robot += Eigen::Vector3d(0.3, -0.2, 0.2);  // 0.41 mm off
+  const Calibration c = calibrate(pairs);
+  ASSERT_LT(c.rms_mm, 0.5);
+  ASSERT_EQ(c.flagged, std::vector<int>{6});
+  const CalibrationCheck k = check_calibration(pairs, c);
+  EXPECT_FALSE(k.ok);
+  EXPECT_TRUE(has(k.problem, "within the limit")) << k.problem;
+  EXPECT_NEAR(number_after(k.problem, "pair 7 (line 8) is "), c.residuals_mm[6], 5e-3 * c.residuals_mm[6]) << k.problem;
+}
+
+// Noise on every pair, no single culprit: the message says so and lists the worst.
+TEST(CalibrationCheck, SpreadMisfitIsNotBlamedOnOnePair) {
+  const auto pairs = make_pairs(paper_truth(), 3.0, 31);
+  const Calibration c = calibrate(pairs);
+  ASSERT_GT(c.rms_mm, 0.5);
+  const CalibrationCheck k = check_calibration(pairs, c, 0.5);
+  EXPECT_FALSE(k.ok);
+  EXPECT_TRUE(has(k.problem, "spread over the pairs")) << k.problem;
+  EXPECT_FALSE(has(k.problem, "mirrored") || has(k.problem, "metres") || has(k.problem, "inches")) << k.problem;
+  // A looser limit accepts the same pairs.
+  EXPECT_TRUE(check_calibration(pairs, c, c.rms_mm * 1.01).ok || !c.flagged.empty());
+}
+
+TEST(Calibration, YamlRecordsTheQualityAndOldFilesStillLoad) {
+  TempDir dir;
+  const Calibration c = calibrate(make_pairs(paper_truth(), 0.05));
+  write_bytes(dir / "calib.yaml", calibration_to_yaml(c));
+  const CalibrationFile f = read_calibration_file(dir / "calib.yaml");
+  ASSERT_TRUE(f.rms_mm && f.max_residual_mm && f.pairs);
+  EXPECT_EQ(*f.rms_mm, c.rms_mm);  // shortest round-trip numbers
+  EXPECT_EQ(*f.max_residual_mm, *std::max_element(c.residuals_mm.begin(), c.residuals_mm.end()));
+  EXPECT_EQ(*f.pairs, 10u);
+  EXPECT_LT((f.scan_to_robot.matrix() - c.scan_to_robot.matrix()).cwiseAbs().maxCoeff(), 1e-12);
+  // A file written before the quality was recorded (or by hand): the matrix only.
+  write_bytes(dir / "old.yaml", "scan_to_robot:\n  - [1, 0, 0, 10]\n  - [0, 1, 0, 20]\n  - [0, 0, 1, 30]\n  - [0, 0, 0, 1]\n");
+  const CalibrationFile old = read_calibration_file(dir / "old.yaml");
+  EXPECT_FALSE(old.rms_mm || old.max_residual_mm || old.pairs);
+  EXPECT_EQ(old.scan_to_robot.translation(), Eigen::Vector3d(10, 20, 30));
+  // A recorded quality that is not a number >= 0 is an error naming the file, the key and the line.
+  const auto rejects = [&](const std::string& extra, const std::string& what, std::uint64_t line) {
+    write_bytes(dir / "bad.yaml", "scan_to_robot: [1, 0, 0, 10, 0, 1, 0, 20, 0, 0, 1, 30, 0, 0, 0, 1]\n" + extra);
+    try {
+      read_calibration_file(dir / "bad.yaml");
+      ADD_FAILURE() << extra;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), (dir / "bad.yaml").string());
+      EXPECT_TRUE(has(e.message(), what)) << e.what();
+      EXPECT_EQ(e.location().value, line) << e.what();
+    }
+  };
+  rejects("rms_mm: -0.2\n", "rms_mm: must be a finite number >= 0", 2);
+  rejects("rms_mm: 0.1\nmax_residual_mm: lots\n", "max_residual_mm: expected a number", 3);
+  rejects("rms_mm: [1]\n", "rms_mm: expected a number", 2);
+  rejects("rms_mm: .nan\n", "rms_mm: must be a finite number", 2);
+  rejects("pairs: 2.5\n", "pairs:", 2);
+}
+
 TEST(CalibrateCli, WritesAYamlTheLibraryReads) {
   TempDir dir;
   const auto pairs = make_pairs(paper_truth(), 0.05);
@@ -301,6 +593,108 @@ TEST(CalibrateCli, BadCsvIsOneErrorLineAndExit2) {
   const auto c = run_cli({"calibrate", csv.string()});
   EXPECT_EQ(c.exit_code, 2);
   EXPECT_NE(c.err.find("one line"), std::string::npos) << c.err;
+}
+
+// The cases of issue 14 through the command, as a user meets them.
+struct CalibrateRun {
+  CliResult r;
+  bool wrote = false;
+  std::string yaml;
+};
+CalibrateRun calibrate_cli(const TempDir& dir, const std::vector<PointPair>& pairs, std::vector<std::string> extra = {}) {
+  write_bytes(dir / "pairs.csv", csv_of(pairs));
+  std::filesystem::remove(dir / "calib.yaml");
+  std::vector<std::string> args = {"calibrate", (dir / "pairs.csv").string(), "-o", (dir / "calib.yaml").string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  CalibrateRun run;
+  run.r = run_cli(args);
+  run.wrote = std::filesystem::exists(dir / "calib.yaml");
+  if (run.wrote) run.yaml = read_bytes(dir / "calib.yaml");
+  return run;
+}
+
+void expect_refused(const CalibrateRun& run, const TempDir& dir, const std::string& what) {
+  EXPECT_EQ(run.r.exit_code, 2) << run.r.err;
+  EXPECT_EQ(std::count(run.r.err.begin(), run.r.err.end(), '\n'), 1) << run.r.err;
+  EXPECT_EQ(run.r.err.rfind("cleanpath: error: " + (dir / "pairs.csv").string() + ": ", 0), 0u) << run.r.err;
+  EXPECT_TRUE(has(run.r.err, what)) << run.r.err;
+  EXPECT_TRUE(has(run.r.err, "--accept")) << run.r.err;
+  EXPECT_FALSE(run.wrote) << "a refused calibration must not be written";
+  EXPECT_EQ(dir.entries(), std::vector<std::string>{"pairs.csv"});  // no temporary left either
+}
+
+TEST(CalibrateCli, AMistypedPairIsRefusedNamingItsLineAndNothingIsWritten) {
+  TempDir dir;
+  auto pairs = make_pairs(paper_truth(), 0.05);
+  pairs[3].robot.x() += 30;  // data row 4: line 5 of the CSV (after the header)
+  const CalibrateRun run = calibrate_cli(dir, pairs);
+  expect_refused(run, dir, "pair 4 (line 5) is ");
+  EXPECT_NEAR(number_after(run.r.err, "pair 4 (line 5) is "), 30.0, 0.2) << run.r.err;
+  EXPECT_TRUE(has(run.r.out, "FLAGGED")) << run.r.out;  // the table still shows the residuals
+}
+
+TEST(CalibrateCli, MetresOnTheRobotSideAreNamed) {
+  TempDir dir;
+  auto pairs = make_pairs(paper_truth(), 0.05);
+  for (auto& p : pairs) p.robot /= 1000;
+  expect_refused(calibrate_cli(dir, pairs), dir, "robot side looks like metres (best-fit scale 0.001");
+}
+
+TEST(CalibrateCli, AMirroredScanIsNamed) {
+  TempDir dir;
+  auto pairs = make_pairs(paper_truth(), 0.05);
+  for (auto& p : pairs) p.cloud.y() = -p.cloud.y();
+  expect_refused(calibrate_cli(dir, pairs), dir, "the scan frame looks mirrored (a reflection fits with RMS 0.0");
+}
+
+TEST(CalibrateCli, AcceptWritesARefusedCalibrationWithAWarning) {
+  TempDir dir;
+  auto pairs = make_pairs(paper_truth(), 0.05);
+  pairs[3].robot.x() += 30;
+  const CalibrateRun run = calibrate_cli(dir, pairs, {"--accept"});
+  EXPECT_EQ(run.r.exit_code, 0) << run.r.err;
+  ASSERT_TRUE(run.wrote);
+  EXPECT_TRUE(has(run.r.err, "warning")) << run.r.err;
+  EXPECT_TRUE(has(run.r.err, "pair 4 (line 5)")) << run.r.err;
+  EXPECT_TRUE(has(run.r.err, "written anyway")) << run.r.err;
+  const CalibrationFile f = read_calibration_file(dir / "calib.yaml");
+  ASSERT_TRUE(f.rms_mm);
+  EXPECT_GT(*f.rms_mm, 5.0);  // the bad RMS is on record for `plan` to refuse
+}
+
+TEST(CalibrateCli, CleanPairsPassAndAStricterLimitRefusesThem) {
+  TempDir dir;
+  const auto pairs = make_pairs(paper_truth(), 0.1, 99);
+  const CalibrateRun run = calibrate_cli(dir, pairs);
+  ASSERT_EQ(run.r.exit_code, 0) << run.r.err;
+  EXPECT_TRUE(run.r.err.empty()) << run.r.err;
+  ASSERT_TRUE(run.wrote);
+  const CalibrationFile f = read_calibration_file(dir / "calib.yaml");
+  ASSERT_TRUE(f.rms_mm);
+  EXPECT_LT(*f.rms_mm, 0.1);
+  EXPECT_LT(angle_deg(f.scan_to_robot.linear(), paper_truth().linear()), 0.02);
+  // --max-rms below the pairs' RMS: refused.
+  const std::string limit = fmt::format("{}", *f.rms_mm / 2);
+  expect_refused(calibrate_cli(dir, pairs, {"--max-rms", limit}), dir, "above the limit");
+}
+
+TEST(CalibrateCli, UnitsMetresScalesTheScanSide) {
+  TempDir dir;
+  auto pairs = make_pairs(paper_truth(), 0.05);
+  for (auto& p : pairs) p.cloud /= 1000;  // a scan exported in metres
+  // Without --units: the scan side looks like metres.
+  expect_refused(calibrate_cli(dir, pairs), dir, "the scan side looks like metres");
+  const CalibrateRun run = calibrate_cli(dir, pairs, {"--units", "m"});
+  ASSERT_EQ(run.r.exit_code, 0) << run.r.err;
+  ASSERT_TRUE(run.wrote);
+  EXPECT_TRUE(has(run.yaml, "scan_units: m\n")) << run.yaml;
+  // M maps the scan in mm (as `plan --units m` reads it) onto the robot: the paper's M.
+  const Eigen::Isometry3d m = read_calibration(dir / "calib.yaml");
+  EXPECT_LT(angle_deg(m.linear(), paper_truth().linear()), 0.01);
+  EXPECT_LT((m.translation() - paper_truth().translation()).norm(), 0.05);
+  // A wrong --units is caught the same way.
+  for (auto& p : pairs) p.cloud *= 1000;
+  expect_refused(calibrate_cli(dir, pairs, {"--units", "m"}), dir, "scaled from m by --units");
 }
 
 }  // namespace
