@@ -101,10 +101,14 @@ int run_demo(const DemoArgs& a) {
       csv += fmt::format("{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", c.x(), c.y(), c.z(), rb.x(), rb.y(), rb.z());
     }
     const Calibration cal = calibrate(pairs, (dir / "calib_pairs.csv").string());
+    // The same acceptance as `cleanpath calibrate` (0.05 mm noise gives an RMS near 0.05 mm).
+    if (const CalibrationCheck check = check_calibration(pairs, cal); !check.ok)
+      throw Error(dir / "calib_pairs.csv", "the sample cell's calibration is refused: " + check.problem);
     write_file_atomic(dir / "calib_pairs.csv", csv);
     write_file_atomic(dir / "calib.yaml", calibration_to_yaml(cal));
     run_job.robot.scan_to_robot = cal.scan_to_robot;
     run_job.robot.calibration_source = "calib.yaml";  // beside plan.json (a relative name: same bytes wherever DIR is)
+    run_job.robot.calibration_rms_mm = cal.rms_mm;
     say(fmt::format("{:<16}10 point pairs, RMS {:.3f} mm (0.05 mm noise)", "calibrate", cal.rms_mm));
   }
 

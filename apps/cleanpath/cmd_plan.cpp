@@ -133,6 +133,7 @@ int run_plan(const PlanArgs& a) {
   if (a.outdir.empty()) fail("plan: -o OUTDIR is required");
   const JobConfig job = load_job(a.job);
   validate(effective_plan_params(job));
+  check_calibration_limit(job);  // before the scan is read (run_pipeline checks it again)
   const PointCloud scan = read_cloud(a.scan, to_read_options(a.read));
   const JobResult r = naming_file(a.scan, [&] { return run_pipeline(scan, job, a.scan); });
   out(metrics_text(r));

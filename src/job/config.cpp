@@ -322,6 +322,7 @@ const std::vector<KeyDef>& keys() {
          if (n.IsNull()) {
            j.robot.scan_to_robot.reset();
            j.robot.calibration_source.clear();
+           j.robot.calibration_rms_mm.reset();
            return;
          }
          if (n.IsSequence()) {
@@ -333,12 +334,15 @@ const std::vector<KeyDef>& keys() {
              c.bad(e.message());
            }
            j.robot.calibration_source = "inline";
+           j.robot.calibration_rms_mm.reset();
            return;
          }
          std::filesystem::path f = as_string(n, c);
          if (f.is_relative() && c.origin != "--set") f = std::filesystem::path(c.origin).parent_path() / f;
          try {
-           j.robot.scan_to_robot = read_calibration(f);
+           const CalibrationFile cal = read_calibration_file(f);
+           j.robot.scan_to_robot = cal.scan_to_robot;
+           j.robot.calibration_rms_mm = cal.rms_mm;
          } catch (const Error& e) {
            c.bad(fmt::format("{}: {}", e.file(), e.message()));  // the job file and key, then the calibration file
          }
@@ -382,6 +386,11 @@ const std::vector<KeyDef>& keys() {
       {"safety.clearance_mm", "smallest distance from the laser head (tool point and body) to any scan point (mm)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.clearance_mm = non_negative(n, c); },
        [](const JobConfig& j) { return num(j.safety.clearance_mm); }},
+      {"safety.max_calibration_rms_mm",
+       "largest RMS residual a robot.calibration file may record (mm; `plan` refuses more); files recording none "
+       "(hand-written, older) and inline matrices are not checked",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.max_calibration_rms_mm = positive(n, c); },
+       [](const JobConfig& j) { return num(j.safety.max_calibration_rms_mm); }},
       {"safety.workspace", "box the tool must stay in, robot frame [xmin, ymin, zmin, xmax, ymax, zmax] (mm); null: none",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          if (n.IsNull()) {

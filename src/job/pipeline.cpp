@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include <fmt/format.h>
+
 #include "cleanpath/align/align.hpp"
 #include "cleanpath/core/error.hpp"
 
@@ -19,9 +21,21 @@ PlanParams effective_plan_params(const JobConfig& job) {
   return p;
 }
 
+void check_calibration_limit(const JobConfig& job) {
+  if (!job.robot.scan_to_robot || !job.robot.calibration_rms_mm) return;
+  const double rms = *job.robot.calibration_rms_mm, limit = job.safety.max_calibration_rms_mm;
+  if (rms > limit)
+    throw Error(job.robot.calibration_source,
+                fmt::format("the calibration's RMS residual {:.4g} mm is above safety.max_calibration_rms_mm = {} mm{}: "
+                            "every focal point may be that far off the part; recalibrate (cleanpath calibrate) or raise "
+                            "the limit",
+                            rms, limit, job.source.empty() ? "" : fmt::format(" (job {})", job.source.string())));
+}
+
 JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name) {
   using Clock = std::chrono::steady_clock;
   // Every parameter first: a bad value stops before any work.
+  check_calibration_limit(job);
   validate(job.preprocess);
   validate(job.segment);
   const PlanParams plan_params = effective_plan_params(job);

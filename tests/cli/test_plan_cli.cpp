@@ -1,7 +1,12 @@
 // `cleanpath plan` as a user runs it: synth a scan, plan it, read plan.json back.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
 
 #include "../support/test_support.hpp"
 
@@ -59,6 +64,45 @@ TEST(PlanCli, BadValueIsOneLineExit2AndNothingWritten) {
   EXPECT_NE(r.err.find("tool.focal_mm"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+// A calibration written with `calibrate --accept` although one pair was 30 mm off records its RMS;
+// `plan` refuses it against safety.max_calibration_rms_mm (default 1 mm) before reading the scan.
+TEST(PlanCli, ACalibrationOverTheRmsLimitIsRefused) {
+  test::TempDir dir;
+  const std::string scan = (dir / "scan.ply").string();
+  ASSERT_EQ(test::run_cli({"-q", "synth", "radome", "-o", scan, "--points", "20000"}).exit_code, 0);
+  // Seven pairs on a 600 mm dome, robot = scan + (2200, 0, 25) mm, the fourth mistyped by 30 mm.
+  std::string csv = "cloud_x,cloud_y,cloud_z,robot_x,robot_y,robot_z\n";
+  for (int i = 0; i < 7; ++i) {
+    const double az = 0.9 * i, el = 0.15 + 0.2 * i;
+    const double x = 600 * std::cos(el) * std::cos(az), y = 600 * std::cos(el) * std::sin(az), z = 600 * std::sin(el);
+    csv += fmt::format("{},{},{},{},{},{}\n", x, y, z, x + 2200 + (i == 3 ? 30 : 0), y, z + 25);
+  }
+  test::write_bytes(dir / "pairs.csv", csv);
+  const std::string calib = (dir / "calib.yaml").string();
+  ASSERT_EQ(test::run_cli({"calibrate", (dir / "pairs.csv").string(), "-o", calib}).exit_code, 2);
+  const auto accepted = test::run_cli({"-q", "calibrate", (dir / "pairs.csv").string(), "-o", calib, "--accept"});
+  ASSERT_EQ(accepted.exit_code, 0) << accepted.err;
+  const auto rms = [&] {
+    const std::string y = test::read_bytes(calib);
+    return std::strtod(y.c_str() + y.find("rms_mm: ") + 8, nullptr);
+  }();
+  ASSERT_GT(rms, 1.0);
+
+  const auto r = test::run_cli({"plan", scan, "-o", (dir / "out").string(), "--set", "robot.calibration=" + calib});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("cleanpath: error: " + calib + ": ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(fmt::format("RMS residual {:.4g} mm", rms)), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("safety.max_calibration_rms_mm = 1 mm"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  // Raising the limit above the recorded RMS lets the same job past the check (and only that).
+  const auto raised = test::run_cli({"-q", "plan", scan, "-o", (dir / "out2").string(), "--set", "robot.calibration=" + calib,
+                                     "--set", fmt::format("safety.max_calibration_rms_mm={}", 2 * rms)});
+  EXPECT_NE(raised.exit_code, 2) << raised.err;
+  EXPECT_EQ(raised.err.find("max_calibration_rms_mm"), std::string::npos) << raised.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out2" / "plan.json"));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/job/config.hpp"
+#include "cleanpath/job/pipeline.hpp"
 #include "support/test_support.hpp"
 
 using namespace cleanpath;
@@ -112,4 +113,43 @@ TEST(JobConfig, PrintedJobParsesBackToTheSameJob) {
     EXPECT_TRUE(contains(yaml, leaf)) << key.name;
     EXPECT_FALSE(key.doc.empty()) << key.name;
   }
+}
+
+// safety.max_calibration_rms_mm against the RMS a calib.yaml recorded (issue 14).
+TEST(JobConfig, CalibrationRmsLimit) {
+  test::TempDir dir;
+  const std::string m = "scan_to_robot: [1, 0, 0, 2200, 0, 1, 0, 0, 0, 0, 1, 25, 0, 0, 0, 1]\n";
+  test::write_bytes(dir / "over.yaml", m + "rms_mm: 1.5\n");
+  test::write_bytes(dir / "old.yaml", m);  // no recorded RMS: hand-written or older
+  test::write_bytes(dir / "job.yaml", "robot:\n  calibration: over.yaml\n");
+  EXPECT_DOUBLE_EQ(JobConfig{}.safety.max_calibration_rms_mm, 1.0);
+
+  JobConfig j = load_job(dir / "job.yaml");
+  ASSERT_TRUE(j.robot.calibration_rms_mm);
+  EXPECT_DOUBLE_EQ(*j.robot.calibration_rms_mm, 1.5);
+  try {
+    check_calibration_limit(j);
+    ADD_FAILURE() << "1.5 mm passed a 1 mm limit";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), (dir / "over.yaml").string());
+    EXPECT_TRUE(contains(e.message(), "RMS residual 1.5 mm")) << e.what();
+    EXPECT_TRUE(contains(e.message(), "safety.max_calibration_rms_mm = 1 mm")) << e.what();
+  }
+  apply_override(j, "safety.max_calibration_rms_mm=1.5");  // at the limit: accepted
+  EXPECT_NO_THROW(check_calibration_limit(j));
+  apply_override(j, "safety.max_calibration_rms_mm=1.49");
+  EXPECT_THROW(check_calibration_limit(j), Error);
+  // Old files and inline matrices record no RMS: not checked, whatever the limit.
+  apply_override(j, "robot.calibration=" + (dir / "old.yaml").string());
+  EXPECT_FALSE(j.robot.calibration_rms_mm);
+  EXPECT_NO_THROW(check_calibration_limit(j));
+  apply_override(j, "robot.calibration=" + (dir / "over.yaml").string());
+  apply_override(j, "robot.calibration=[1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]");
+  EXPECT_FALSE(j.robot.calibration_rms_mm);
+  EXPECT_NO_THROW(check_calibration_limit(j));
+  apply_override(j, "robot.calibration=null");
+  EXPECT_FALSE(j.robot.calibration_rms_mm);
+  // The key itself: > 0, printed with the others.
+  EXPECT_TRUE(contains(error_of([&] { apply_override(j, "safety.max_calibration_rms_mm=0"); }), "must be > 0"));
+  EXPECT_TRUE(contains(job_to_yaml(JobConfig{}), "max_calibration_rms_mm: 1"));
 }

@@ -29,6 +29,7 @@ struct RobotConfig {
   std::string model = "IRB6700-200/2.60";
   std::optional<Eigen::Isometry3d> scan_to_robot;  ///< robot.calibration (file or inline 4x4); none: no robot stage
   std::string calibration_source;                  ///< the file, or "inline"
+  std::optional<double> calibration_rms_mm;        ///< the RMS the calib.yaml recorded (none: inline or an old file)
   double max_joint_step_deg = 30;
   double roll_step_deg = 180;
   int regions = 0;      ///< 0 = as few as reach allows
@@ -54,6 +55,7 @@ struct SafetyConfig {
   double standoff_tol_mm = 1;
   double max_incidence_deg = 10;
   double clearance_mm = 20;
+  double max_calibration_rms_mm = 1;  ///< a calib.yaml recording a larger RMS is refused (check_calibration_limit)
   std::optional<std::array<double, 6>> workspace;  ///< [xmin, ymin, zmin, xmax, ymax, zmax], robot frame
 };
 

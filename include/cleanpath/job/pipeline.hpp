@@ -50,8 +50,13 @@ SafetyParams safety_params(const JobConfig& job);
 /// The job's plan parameters with the process geometry tied to the segmentation (line = h, field = w).
 PlanParams effective_plan_params(const JobConfig& job);
 
-/// Runs every stage on `scan`. Throws Error (naming the stage's key) for bad parameters before any
-/// work, and for degenerate geometry.
+/// Refuses a robot.calibration file whose recorded RMS (calib.yaml `rms_mm`) is above
+/// safety.max_calibration_rms_mm: an Error naming the calibration file, its RMS and the limit. A
+/// file recording no RMS (hand-written, older) and an inline matrix pass unchecked.
+void check_calibration_limit(const JobConfig& job);
+
+/// Runs every stage on `scan`. Throws Error (naming the stage's key) for bad parameters and a
+/// calibration over its limit (check_calibration_limit) before any work, and for degenerate geometry.
 JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name);
 
 }  // namespace cleanpath
