@@ -161,6 +161,12 @@ const std::vector<Case> kTable = {
     {"calib_bad_number.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "zero"},
     {"calib_short_row.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "line 3"},
     {"calib_empty.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, ""},
+    {"calib_robot_metres.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "robot side looks like metres (best-fit scale 0.001"},
+    {"calib_mirrored.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "the scan frame looks mirrored"},
+    {"calib_mistyped.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "pair 4 (line 5) is 30 mm off"},
+    {"calib_mistyped.csv", {"calibrate", "--max-rms", "100", "{in}", "-o", "{out}/calib.yaml"}, "pair 4 (line 5) is"},
+    {"calib_rms_over.yaml", {"plan", "-c", "job_calibration_rms_over.yaml", "geo_plane.xyz", "-o", "{out}"}, "RMS residual 8.25 mm"},
+    {"job_calibration_rms_over.yaml", {"plan", "-c", "{in}", "geo_plane.xyz", "-o", "{out}"}, "safety.max_calibration_rms_mm = 1 mm"},
 };
 // clang-format on
 

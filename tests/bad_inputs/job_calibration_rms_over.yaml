@@ -1,0 +1,2 @@
+robot:
+  calibration: calib_rms_over.yaml
