@@ -1,7 +1,8 @@
 // cleanpath calibrate PAIRS.csv [-o calib.yaml] [--units mm|m|in] [--max-rms MM] [--accept]: the
 // scan-to-robot transform M (paper eq. 12) from point pairs picked in the scan and touched with the
 // robot, printed with its residuals and optionally written as YAML for the job key
-// robot.calibration. A calibration whose RMS is above --max-rms or with a flagged pair is refused
+// robot.calibration. A calibration whose RMS is above --max-rms, or with a flagged pair (3x the
+// median) farther off than that, is refused
 // (exit 2, one line naming the likely cause, nothing written) unless --accept (written, with a
 // warning): a 30 mm typo in one pair otherwise puts every focal point ~8 mm off the part.
 #include <fmt/format.h>
@@ -78,11 +79,12 @@ const Register reg{{"calibrate", "Scan-to-robot calibration (paper eq. 12) from 
                                      "columns are mm); plan that scan with the same --units")
                           ->capture_default_str();
                       app.add_option("--max-rms", a->max_rms_mm,
-                                     "Refuse (exit 2, nothing written) a calibration whose RMS residual is above this (mm)")
+                                     "Refuse (exit 2, nothing written) a calibration whose RMS residual, or a flagged "
+                                     "pair's residual, is above this (mm)")
                           ->capture_default_str();
                       app.add_flag("--accept", a->accept,
-                                   "Write the calibration even when it is refused (RMS above --max-rms or a flagged "
-                                   "pair), with a warning");
+                                   "Write the calibration even when it is refused (RMS above --max-rms, or a flagged "
+                                   "pair off by more than it), with a warning");
                       return RunFn([a] { return run_calibrate(*a); });
                     }}};
 

@@ -261,18 +261,24 @@ CalibrationCheck check_calibration(const std::vector<PointPair>& pairs, const Ca
   const Fit mirror = fit_pairs(pairs, {}, -1.0, false);
   k.reflection_rms_mm = rms_of(mirror, pairs, {});
   const bool over = !(c.rms_mm <= max_rms_mm);
-  if (!over && c.flagged.empty()) return k;
+  // A flagged pair refuses only when it is also farther off than the limit: with 10 pairs and
+  // 0.03 mm Gaussian noise one pair at 0.1 mm is often 3x the median (measured: RMS 0.047 mm, one
+  // pair 0.095 mm), harmless against a +-2 mm depth of focus.
+  std::vector<int> bad_flags;
+  for (const int i : c.flagged)
+    if (c.residuals_mm[static_cast<std::size_t>(i)] > max_rms_mm) bad_flags.push_back(i);
+  if (!over && bad_flags.empty()) return k;
   k.ok = false;
 
   if (!over) {
-    // Within the limit, but some pairs stand out from the rest: name them.
+    // Within the limit, but some pairs stand out from the rest and are off by more than it: name them.
     std::string names;
-    for (const int i : c.flagged)
+    for (const int i : bad_flags)
       names += fmt::format("{}{} is {} mm off", names.empty() ? "" : ", ", pair_name(pairs, static_cast<std::size_t>(i)),
                            mm(c.residuals_mm[static_cast<std::size_t>(i)]));
-    k.problem = fmt::format("calibration RMS {} mm is within the limit {} mm, but {} pair(s) fit worse than 3x the "
-                            "median residual {} mm: {}: mistyped or mis-picked?",
-                            mm(c.rms_mm), mm(max_rms_mm), c.flagged.size(), mm(c.median_mm), names);
+    k.problem = fmt::format("calibration RMS {} mm is within the limit {} mm, but {} pair(s) are off by more than the limit "
+                            "and by more than 3x the median residual {} mm: {}: mistyped or mis-picked?",
+                            mm(c.rms_mm), mm(max_rms_mm), bad_flags.size(), mm(c.median_mm), names);
     return k;
   }
   const std::string head = fmt::format("calibration RMS {} mm is above the limit {} mm", mm(c.rms_mm), mm(max_rms_mm));

@@ -164,7 +164,7 @@ const std::vector<Case> kTable = {
     {"calib_robot_metres.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "robot side looks like metres (best-fit scale 0.001"},
     {"calib_mirrored.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "the scan frame looks mirrored"},
     {"calib_mistyped.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "pair 4 (line 5) is 30 mm off"},
-    {"calib_mistyped.csv", {"calibrate", "--max-rms", "100", "{in}", "-o", "{out}/calib.yaml"}, "pair 4 (line 5) is"},
+    {"calib_mistyped.csv", {"calibrate", "--max-rms", "20", "{in}", "-o", "{out}/calib.yaml"}, "within the limit 20 mm, but 1 pair(s) are off by more than the limit and by more than 3x the median residual 4.32 mm: pair 4 (line 5) is 24.1 mm off"},
     {"calib_rms_over.yaml", {"plan", "-c", "job_calibration_rms_over.yaml", "geo_plane.xyz", "-o", "{out}"}, "RMS residual 8.25 mm"},
     {"job_calibration_rms_over.yaml", {"plan", "-c", "{in}", "geo_plane.xyz", "-o", "{out}"}, "safety.max_calibration_rms_mm = 1 mm"},
 };

@@ -506,17 +506,58 @@ TEST(CalibrationCheck, AMirroredScanFrameIsNamed) {
   EXPECT_NEAR(number_after(k.problem, "a reflection fits with RMS "), k.reflection_rms_mm, 1e-3 + 1e-2 * k.reflection_rms_mm);
 }
 
-// Within the limit, but one pair stands out (3x the median): refused, and that pair is named.
-TEST(CalibrationCheck, AFlaggedPairIsRefusedEvenWithinTheRmsLimit) {
+// Within the RMS limit, but one pair stands out (3x the median) and is off by more than the limit:
+// refused, and that pair is named.
+TEST(CalibrationCheck, AFlaggedPairBeyondTheLimitIsRefusedEvenWithinTheRmsLimit) {
   auto pairs = make_pairs(paper_truth(), 0.01);
-  pairs[6].robot += Eigen::Vector3d(0.3, -0.2, 0.2);  // 0.41 mm off
+  pairs[6].robot += Eigen::Vector3d(0.9, -0.6, 0.6);  // 1.24 mm off
   const Calibration c = calibrate(pairs);
   ASSERT_LT(c.rms_mm, 0.5);
   ASSERT_EQ(c.flagged, std::vector<int>{6});
+  ASSERT_GT(c.residuals_mm[6], 0.5);
   const CalibrationCheck k = check_calibration(pairs, c);
   EXPECT_FALSE(k.ok);
   EXPECT_TRUE(has(k.problem, "within the limit")) << k.problem;
   EXPECT_NEAR(number_after(k.problem, "pair 7 (line 8) is "), c.residuals_mm[6], 5e-3 * c.residuals_mm[6]) << k.problem;
+}
+
+// A pair standing out from very clean pairs but within the limit is noise, not a mis-pick: flagged
+// in the table, accepted.
+TEST(CalibrationCheck, AFlaggedPairWithinTheLimitIsAccepted) {
+  auto pairs = make_pairs(paper_truth(), 0.01);
+  pairs[6].robot += Eigen::Vector3d(0.1, -0.1, 0.1);  // 0.17 mm off
+  const Calibration c = calibrate(pairs);
+  ASSERT_EQ(c.flagged, std::vector<int>{6});
+  ASSERT_LT(c.residuals_mm[6], 0.5);
+  const CalibrationCheck k = check_calibration(pairs, c);
+  EXPECT_TRUE(k.ok) << k.problem;
+  // A limit below that pair's residual (and above the RMS) refuses it.
+  const double limit = 0.5 * (c.rms_mm + c.residuals_mm[6]);
+  EXPECT_FALSE(check_calibration(pairs, c, limit).ok);
+}
+
+// Gaussian noise of 0.1 mm RMS (3D) on the robot side, many draws: all pass (a pair past 0.5 mm
+// would be a 5-sigma draw).
+TEST(CalibrationCheck, GaussianTenthMmNoisePassesEveryTime) {
+  const Eigen::Isometry3d truth = paper_truth();
+  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    SCOPED_TRACE(seed);
+    std::vector<PointPair> pairs;
+    std::uint64_t st = seed * 7777;
+    std::uint64_t line = 2;
+    for (const auto& c : cloud_points()) {
+      Eigen::Vector3d e;
+      for (int d = 0; d < 3; ++d) {  // Box-Muller, sigma 0.1 / sqrt(3) per axis
+        const double u1 = std::max(unit_double(splitmix64(st++)), 1e-300), u2 = unit_double(splitmix64(st++));
+        e[d] = 0.1 / std::sqrt(3.0) * std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
+      }
+      pairs.push_back({c, truth * c + e, line++});
+    }
+    const Calibration c = calibrate(pairs);
+    const CalibrationCheck k = check_calibration(pairs, c);
+    EXPECT_TRUE(k.ok) << k.problem;
+    EXPECT_LT(c.rms_mm, 0.2);
+  }
 }
 
 // Noise on every pair, no single culprit: the message says so and lists the worst.

@@ -14,7 +14,7 @@
 // its M, so this is our choice, and it is the standard one.
 //
 // Quality (issue 14): check_calibration() decides whether a calibration is fit for use (RMS within
-// a limit, no flagged pair) and, when not, names the likely cause from three more fits of the same
+// a limit, no flagged pair off by more than it) and, when not, names the likely cause from three more fits of the same
 // pairs: the similarity with scale (Umeyama 1991: a scale near 1000, 0.001 or 25.4 is a unit
 // mix-up), the best improper fit (a reflection fitting far better is a mirrored frame), and
 // leave-one-out refits (a pair whose removal makes the rest fit is mistyped or mis-picked).
@@ -81,7 +81,7 @@ inline constexpr double kDefaultMaxRmsMm = 0.5;
 
 /// Why a calibration should not be used, with the likely cause (see check_calibration()).
 struct CalibrationCheck {
-  bool ok = true;           ///< RMS <= the limit and no pair flagged
+  bool ok = true;           ///< RMS <= the limit and no flagged pair's residual above it
   std::string problem;      ///< when not ok: what is wrong and the likely cause, one sentence
   double similarity_scale = 1;       ///< s of the best similarity r ~ s R c + t (Umeyama with scale)
   double similarity_rms_mm = 0;      ///< RMS of that fit
@@ -89,7 +89,9 @@ struct CalibrationCheck {
 };
 
 /// Accepts `calibration` (of `pairs`, as calibrate() returned it) when its RMS is at most
-/// `max_rms_mm` and no pair is flagged; otherwise names the likely cause, first that applies:
+/// `max_rms_mm` and no flagged pair (3x the median) has a residual above `max_rms_mm` either (a pair
+/// standing out at 0.1 mm is noise, not a mis-pick). Otherwise names the likely cause; for an RMS
+/// above the limit the first that applies of:
 /// (a) units: the similarity fit's scale within 2 % of 1000, 0.001, 25.4 or 1/25.4 and that fit's RMS
 ///     below 1/5 of the rigid one: "robot side looks like metres (best-fit scale 0.001)" etc.;
 /// (b) a mirror: the best improper fit's RMS below 1/5 of the rigid one and below 1 % of the RMS
@@ -97,7 +99,8 @@ struct CalibrationCheck {
 /// (c) bad pairs: up to 3 pairs removed one by one (worst residual first, at least 4 pairs kept)
 ///     until the rest fit within the limit, each named with its line and its distance from the
 ///     fit of the others: "pair 4 (line 5) is 29.8 mm off: mistyped or mis-picked?"; if that does
-///     not make the rest fit, the worst residuals and the RMS left.
+///     not make the rest fit, the worst residuals and the median.
+/// Within the limit but with a flagged pair above it: those pairs, by line and residual.
 CalibrationCheck check_calibration(const std::vector<PointPair>& pairs, const Calibration& calibration,
                                    double max_rms_mm = kDefaultMaxRmsMm);
 
