@@ -50,7 +50,8 @@ TEST(UnscannedCli, SkipSaysNotCleanedAndFiresOnlyOnThePart) {
   for (const auto& t : j["targets"]) {
     if (t["kind"] != "clean" || !(bool(t["laser"]) || t.contains("dwell_s"))) continue;
     ++on;
-    const Eigen::Vector3d p(double(t["position_part"][0]), double(t["position_part"][1]), double(t["position_part"][2]));
+    const Eigen::Vector3d p{t["position_part"][0].get<double>(), t["position_part"][1].get<double>(),
+                            t["position_part"][2].get<double>()};
     if (s.truth.shape.distance_to_surface(part_to_shape * p) > 2.0) ++off;
   }
   EXPECT_GT(on, 100u);

@@ -115,6 +115,48 @@ INSTANTIATE_TEST_SUITE_P(Shapes, TrueCoverage,
                                            Case{"karman_0p5_one_side", RadomeShapeKind::von_karman, 1600, 900, 0.5, 1, 200000}),
                          [](const auto& info) { return std::string(info.param.name); });
 
+// End to end: a real plan whose every focal point is moved 5 to 30 mm into or off the part must be
+// refused target by target (a target far from the measured surface is judged against the model,
+// never "unmeasured and not judged").
+TEST(PlanOffThePart, EveryMovedFocalPointIsRefused) {
+  SynthParams sp;
+  sp.shape.kind = RadomeShapeKind::paraboloid;
+  sp.shape.length_mm = 800;
+  sp.shape.diameter_mm = 700;
+  sp.points = 100000;
+  sp.views = 4;
+  sp.noise_mm = 0.3;
+  sp.pose = "random";
+  const SynthResult scan = synth_radome(sp);
+  JobConfig job;
+  const JobResult r = run_pipeline(scan.cloud, job, "off");
+  ASSERT_TRUE(r.safety.ok()) << r.safety.summary();
+  for (const double move : {-30.0, -5.0, 5.0, 30.0}) {
+    Path path = r.plan.path;
+    for (Target& t : path.targets) {
+      t.focus -= move * t.tool_axis();  // + move: off the part (back towards the head)
+      t.position -= move * t.tool_axis();
+    }
+    const CoverageResult cov = simulate_coverage(r.part, *r.model, path, coverage_params(job));
+    const SafetyReport rep = check_plan(r.part, *r.index, path, cov.target_standoff_mm, cov.target_incidence_deg, {},
+                                        r.part_to_robot, safety_params(job), r.model.get(), &cov.target_measured);
+    std::vector<char> refused(path.targets.size(), 0);
+    for (const Violation& v : rep.violations)
+      if (v.check == "standoff") refused[v.target] = 1;
+    std::size_t clean = 0, missed = 0;
+    for (std::size_t i = 0; i < path.targets.size(); ++i) {
+      if (path.targets[i].kind != TargetKind::clean) continue;
+      ++clean;
+      missed += !refused[i];
+    }
+    EXPECT_GT(clean, 100u);
+    EXPECT_EQ(missed, 0u) << move << " mm: " << missed << " of " << clean << " clean targets pass";
+    if (std::fabs(move) >= 30) {
+      EXPECT_LT(cov.coverage_fraction, 0.01) << move << " mm: the footprint is out of focus everywhere";
+    }
+  }
+}
+
 // A dense scan of a part plans like a sparse one: the support map's distance scales with the scan's
 // own spacing, so ten times the points reports no scan gaps, no unmeasured targets and no standoff
 // refusals that the sparse scan does not, and the same coverage.
