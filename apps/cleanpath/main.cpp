@@ -80,6 +80,8 @@ JobConfig load_job(const JobCli& j) {
 
 namespace {
 extern "C" void on_signal(int sig) {
+  // An output set being swapped into place finishes first (microseconds) and raises it again.
+  if (cleanpath::defer_termination_signal(sig)) return;
   cleanpath::remove_pending_temp_files();
   const char msg[] = "cleanpath: interrupted; no output was left half-written\n";
   [[maybe_unused]] auto w = ::write(STDERR_FILENO, msg, sizeof msg - 1);

@@ -3,13 +3,20 @@
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
+#include <set>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -26,21 +33,22 @@ constexpr std::size_t kMaxPending = 64;
 constexpr std::size_t kMaxPath = 4096;
 // A slot is claimed (free -> writing) before its path is copied in and published (-> ready) after,
 // so neither a second thread nor the signal handler ever sees a half-written path.
-enum : int { kFree = 0, kWriting = 1, kReady = 2 };
+// kReadyDir: a staging folder, removed with its contents.
+enum : int { kFree = 0, kWriting = 1, kReady = 2, kReadyDir = 3 };
 struct PendingSlot {
   std::atomic<int> state{kFree};
   char path[kMaxPath];
 };
 std::array<PendingSlot, kMaxPending> g_pending;
 
-int claim_pending(const fs::path& p) {
+int claim_pending(const fs::path& p, int ready = kReady) {
   const std::string s = p.string();
   if (s.size() >= kMaxPath) return -1;
   for (std::size_t i = 0; i < kMaxPending; ++i) {
     int expected = kFree;
     if (g_pending[i].state.compare_exchange_strong(expected, kWriting)) {
       std::memcpy(g_pending[i].path, s.c_str(), s.size() + 1);
-      g_pending[i].state.store(kReady);
+      g_pending[i].state.store(ready);
       return static_cast<int>(i);
     }
   }
@@ -50,6 +58,48 @@ void release_pending(int slot) {
   if (slot >= 0) g_pending[static_cast<std::size_t>(slot)].state.store(kFree);
 }
 std::atomic<unsigned> g_counter{0};
+
+// Removes `name` (relative to the folder `parent_fd`) and, when it is a folder, everything in it.
+// Async-signal-safe: unlinkat, openat, getdents64, close only, fixed buffers on the stack.
+void remove_tree_at(int parent_fd, const char* name, int depth) noexcept {
+  if (::unlinkat(parent_fd, name, 0) == 0 || errno == ENOENT) return;
+  if (depth > 12) return;  // our staging folders are 3 deep
+  const int fd = ::openat(parent_fd, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return;
+  struct Dirent64 {  // the kernel's linux_dirent64
+    std::uint64_t d_ino;
+    std::int64_t d_off;
+    unsigned short d_reclen;
+    unsigned char d_type;
+    char d_name[1];
+  };
+  alignas(8) char buf[2048];
+  // Entries removed while the folder is read may make the listing skip others: read again from the
+  // start until a pass finds nothing left to remove.
+  for (int pass = 0; pass < 64; ++pass) {
+    ::lseek(fd, 0, SEEK_SET);
+    bool removed = false;
+    for (;;) {
+      const long n = ::syscall(SYS_getdents64, fd, buf, sizeof buf);
+      if (n <= 0) break;
+      for (long off = 0; off < n;) {
+        const auto* d = reinterpret_cast<const Dirent64*>(buf + off);
+        off += d->d_reclen;
+        if (d->d_name[0] == '.' && (d->d_name[1] == 0 || (d->d_name[1] == '.' && d->d_name[2] == 0))) continue;
+        remove_tree_at(fd, d->d_name, depth + 1);
+        removed = true;
+      }
+    }
+    if (!removed) break;
+  }
+  ::close(fd);
+  ::unlinkat(parent_fd, name, AT_REMOVEDIR);
+}
+
+// OutputSet swaps and termination signals (defer_termination_signal).
+enum : int { kIdle = 0, kSwapping = 1, kEnding = 2 };
+std::atomic<int> g_swap_state{kIdle};
+std::atomic<int> g_deferred_signal{0};
 }  // namespace
 
 MappedFile::MappedFile(const fs::path& path) : path_(path) {
@@ -145,6 +195,288 @@ void write_file_atomic(const fs::path& destination, std::string_view contents) {
 void remove_pending_temp_files() noexcept {
   for (auto& slot : g_pending)
     if (slot.state.load() == kReady) ::unlink(slot.path);
+  for (auto& slot : g_pending)
+    if (slot.state.load() == kReadyDir) remove_tree_at(AT_FDCWD, slot.path, 0);
+}
+
+bool defer_termination_signal(int sig) noexcept {
+  int expected = kIdle;
+  if (g_swap_state.compare_exchange_strong(expected, kEnding)) return false;
+  if (expected == kSwapping) {
+    g_deferred_signal.store(sig);
+    return true;
+  }
+  return false;  // a second signal while ending
+}
+
+// ---- OutputSet ----
+namespace {
+constexpr std::string_view kStagePrefix = ".cleanpath-set.tmp-";
+constexpr const char* kRetired = ".cleanpath-retired";  // inside the staging folder: old entries moved out
+
+/// `rel` as a checked relative path ("a/b"), or empty when it is not one an output set may hold.
+std::string clean_relative(const fs::path& rel) {
+  if (rel.empty() || rel.is_absolute()) return {};
+  const fs::path n = rel.lexically_normal();
+  std::string out;
+  for (const fs::path& part : n) {
+    const std::string p = part.string();
+    if (p.empty() || p == "." || p == ".." || p.rfind(".cleanpath", 0) == 0) return {};
+    out += (out.empty() ? "" : "/") + p;
+  }
+  return out;
+}
+
+fs::file_status status_of(const fs::path& p) {
+  std::error_code ec;
+  return fs::symlink_status(p, ec);
+}
+
+/// The renames of one commit, undone in reverse order when a later one fails.
+class Journal {
+ public:
+  void rename(const fs::path& from, const fs::path& to) {
+    if (::rename(from.c_str(), to.c_str()) != 0) fail(to, "cannot move the new output into place: " + errno_text());
+    ops_.push_back({false, from, to});
+  }
+  /// Swaps two existing entries atomically (renameat2 RENAME_EXCHANGE); where the file system
+  /// cannot, moves `b` to `parked` and `a` to `b` (two renames: a reader may miss `b` for an instant).
+  void exchange(const fs::path& a, const fs::path& b, const fs::path& parked) {
+    if (::renameat2(AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), RENAME_EXCHANGE) == 0) {
+      ops_.push_back({true, a, b});
+      return;
+    }
+    if (errno != EINVAL && errno != ENOSYS && errno != ENOTSUP)
+      fail(b, "cannot swap the new output into place: " + errno_text());
+    std::error_code ec;
+    fs::create_directories(parked.parent_path(), ec);
+    rename(b, parked);
+    rename(a, b);
+  }
+  void undo() noexcept {
+    for (auto it = ops_.rbegin(); it != ops_.rend(); ++it) {
+      if (it->exchange)
+        ::renameat2(AT_FDCWD, it->a.c_str(), AT_FDCWD, it->b.c_str(), RENAME_EXCHANGE);
+      else
+        ::rename(it->b.c_str(), it->a.c_str());
+    }
+    ops_.clear();
+  }
+
+ private:
+  struct Op {
+    bool exchange;
+    fs::path a, b;
+  };
+  std::vector<Op> ops_;
+};
+
+/// The swap of one commit: staged tree `stage`, destination `dir`, previous manifest `owned`.
+class Swap {
+ public:
+  Swap(fs::path dir, fs::path stage, std::set<std::string> owned)
+      : dir_(std::move(dir)), stage_(std::move(stage)), owned_(std::move(owned)) {}
+
+  /// Puts the staged entry `rel` (a file or folder) in place of DIR/rel.
+  void place(const std::string& rel) {
+    const fs::path src = stage_ / rel, dst = dir_ / rel;
+    const fs::file_status ss = status_of(src), ds = status_of(dst);
+    if (!fs::exists(ds)) {
+      journal_.rename(src, dst);
+      return;
+    }
+    const bool sdir = fs::is_directory(ss), ddir = fs::is_directory(ds);
+    if (!sdir && !ddir) {  // a file over a file (or link): replaced, as a plain write would
+      journal_.exchange(src, dst, retired(rel));
+      return;
+    }
+    if (sdir && ddir) {
+      if (all_owned(rel)) {
+        journal_.exchange(src, dst, retired(rel));  // the whole folder at once: no mix of modules
+        return;
+      }
+      // The folder also holds files no cleanpath run wrote: keep them, replace ours one by one.
+      std::set<std::string> staged;
+      for (const std::string& child : children(src)) {
+        staged.insert(child);
+        place(rel + "/" + child);
+      }
+      for (const std::string& child : children(dst))
+        if (!staged.count(child) && owns_some(rel + "/" + child)) retire(rel + "/" + child);
+      return;
+    }
+    if (!all_owned(rel))
+      fail(dst, ddir ? "is a folder holding files cleanpath did not write: cannot put an output file there"
+                     : "is a file cleanpath did not write: cannot put an output folder there");
+    retire(rel);
+    journal_.rename(src, dst);
+  }
+
+  /// Moves DIR/rel, an entry of the previous set that the new one lacks, out of DIR (a folder
+  /// holding files of others keeps them: only ours go).
+  void retire(const std::string& rel) {
+    const fs::path dst = dir_ / rel;
+    if (!fs::exists(status_of(dst))) return;
+    if (all_owned(rel)) {
+      const fs::path to = retired(rel);
+      std::error_code ec;
+      fs::create_directories(to.parent_path(), ec);
+      journal_.rename(dst, to);
+      return;
+    }
+    if (!fs::is_directory(status_of(dst))) return;  // a file not ours
+    for (const std::string& child : children(dst))
+      if (owns_some(rel + "/" + child)) retire(rel + "/" + child);
+  }
+
+  /// True when some file of the previous set is `rel` or lies under it.
+  bool owns_some(const std::string& rel) const {
+    const auto it = owned_.lower_bound(rel);
+    return it != owned_.end() && (*it == rel || it->rfind(rel + "/", 0) == 0);
+  }
+
+  Journal& journal() { return journal_; }
+
+ private:
+  fs::path retired(const std::string& rel) const { return stage_ / kRetired / rel; }
+
+  static std::vector<std::string> children(const fs::path& d) {
+    std::vector<std::string> out;
+    for (const auto& e : fs::directory_iterator(d)) out.push_back(e.path().filename().string());
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+  /// True when DIR/rel is a file of the previous set, or a folder holding only such files.
+  bool all_owned(const std::string& rel) const {
+    const fs::path p = dir_ / rel;
+    if (!fs::is_directory(status_of(p))) return owned_.count(rel) > 0;
+    std::error_code ec;
+    for (fs::recursive_directory_iterator it(p, ec), end; !ec && it != end; it.increment(ec)) {
+      if (it->is_directory() && !it->is_symlink()) continue;
+      const std::string r = rel + "/" + it->path().lexically_relative(p).generic_string();
+      if (!owned_.count(r)) return false;
+    }
+    return !ec;
+  }
+
+  fs::path dir_, stage_;
+  std::set<std::string> owned_;
+  Journal journal_;
+};
+
+/// The previous set: the manifest's lines that are clean relative paths (anything else is ignored,
+/// so a damaged manifest can never name a file outside DIR).
+std::set<std::string> read_manifest(const fs::path& file) {
+  std::set<std::string> out;
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) return out;
+  const MappedFile f(file);
+  std::string_view v = f.view();
+  while (!v.empty()) {
+    const std::size_t nl = v.find('\n');
+    const std::string_view line = v.substr(0, nl);
+    v = nl == std::string_view::npos ? std::string_view() : v.substr(nl + 1);
+    const std::string rel = clean_relative(fs::path(std::string(line)));
+    if (!rel.empty() && rel == line) out.insert(rel);
+  }
+  return out;
+}
+
+/// Blocks the termination signals' clean-up while the swap runs (see defer_termination_signal).
+struct SwapSection {
+  SwapSection() {
+    int expected = kIdle;
+    if (!g_swap_state.compare_exchange_strong(expected, kSwapping))
+      for (;;) ::pause();  // a signal handler is ending the process: the old set stays
+  }
+  ~SwapSection() {
+    g_swap_state.store(kIdle);
+    if (const int sig = g_deferred_signal.exchange(0)) std::raise(sig);
+  }
+};
+}  // namespace
+
+OutputSet::OutputSet(const fs::path& dir) : dir_(dir.empty() ? fs::path(".") : dir) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (!fs::is_directory(dir_, ec)) fail(dir_, "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+  // Staging folders of runs that were killed outright (SIGKILL, power loss): their process is gone.
+  for (const auto& e : fs::directory_iterator(dir_, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(kStagePrefix, 0) != 0) continue;
+    const long pid = std::strtol(name.c_str() + kStagePrefix.size(), nullptr, 10);
+    if (pid > 0 && pid != ::getpid() && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
+      fs::remove_all(e.path(), ec);
+  }
+  stage_ = dir_ / fmt::format("{}{}-{}", kStagePrefix, ::getpid(), g_counter.fetch_add(1));
+  slot_ = claim_pending(stage_, kReadyDir);  // registered before it exists
+  if (::mkdir(stage_.c_str(), 0755) != 0) {
+    const std::string why = errno_text();
+    release_pending(slot_);
+    slot_ = -1;
+    fail(dir_, "cannot create a staging folder for the outputs: " + why);
+  }
+}
+
+OutputSet::~OutputSet() {
+  std::error_code ec;
+  fs::remove_all(stage_, ec);
+  release_pending(slot_);
+}
+
+fs::path OutputSet::path(const fs::path& relative) {
+  const std::string rel = clean_relative(relative);
+  if (rel.empty()) fail(dir_ / relative, "not a file name an output set may hold");
+  const fs::path p = stage_ / rel;
+  std::error_code ec;
+  fs::create_directories(p.parent_path(), ec);
+  return p;
+}
+
+void OutputSet::write(const fs::path& relative, std::string_view contents) { write_file_atomic(path(relative), contents); }
+
+void OutputSet::commit() {
+  if (committed_) fail(dir_, "output set committed twice");
+  // The new set: every file staged (relative paths, sorted), which the manifest lists.
+  std::set<std::string> files, top;
+  for (const auto& e : fs::recursive_directory_iterator(stage_)) {
+    if (e.is_directory() && !e.is_symlink()) continue;
+    const std::string rel = e.path().lexically_relative(stage_).generic_string();
+    if (rel.find(".tmp-") != std::string::npos) fail(e.path(), "an output of the set is still being written");
+    files.insert(rel);
+    top.insert(rel.substr(0, rel.find('/')));
+  }
+  std::string manifest;
+  for (const std::string& f : files) manifest += f + "\n";
+  write_file_atomic(stage_ / kManifest, manifest);
+
+  const std::set<std::string> owned = read_manifest(dir_ / kManifest);
+  std::set<std::string> old_top;
+  for (const std::string& f : owned) old_top.insert(f.substr(0, f.find('/')));
+  std::vector<std::string> top_dirs;  // (decided before the swap moves them)
+  for (const std::string& t : top)
+    if (fs::is_directory(status_of(stage_ / t))) top_dirs.push_back(t);
+  Swap swap(dir_, stage_, owned);
+  {
+    const SwapSection section;
+    try {
+      // Old entries first (programs no longer produced vanish before the new plan appears), then
+      // the new set, the manifest last.
+      for (const std::string& t : old_top)
+        if (!top.count(t)) swap.retire(t);
+      for (const std::string& t : top_dirs) swap.place(t);
+      for (const std::string& t : top)
+        if (!std::count(top_dirs.begin(), top_dirs.end(), t)) swap.place(t);
+      swap.place(kManifest);
+    } catch (...) {
+      swap.journal().undo();
+      throw;
+    }
+    committed_ = true;
+  }
+  std::error_code ec;
+  fs::remove_all(stage_, ec);  // the old set, exchanged or retired into it
 }
 
 }  // namespace cleanpath
