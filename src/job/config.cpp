@@ -492,6 +492,16 @@ std::vector<std::pair<std::string, std::string>> job_values(const JobConfig& job
   return v;
 }
 
+std::vector<std::pair<std::string, std::string>> job_changes(const JobConfig& job) {
+  const JobConfig defaults;
+  std::vector<std::pair<std::string, std::string>> v;
+  for (const KeyDef& k : keys()) {
+    std::string now = k.get(job);
+    if (now != k.get(defaults)) v.emplace_back(k.name, std::move(now));
+  }
+  return v;
+}
+
 std::vector<JobKeyInfo> job_keys() {
   const JobConfig defaults;
   std::vector<JobKeyInfo> out;

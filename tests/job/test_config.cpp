@@ -113,3 +113,22 @@ TEST(JobConfig, PrintedJobParsesBackToTheSameJob) {
     EXPECT_FALSE(key.doc.empty()) << key.name;
   }
 }
+
+// job_changes (issue 14): what program headers and plan.json say about the job.
+TEST(JobConfig, ChangesListExactlyTheKeysThatDifferFromTheDefaultsInFileOrder) {
+  EXPECT_TRUE(job_changes(JobConfig{}).empty());
+  JobConfig j;
+  apply_override(j, "output.zone_mm=2");
+  apply_override(j, "segment.h_mm=120");
+  apply_override(j, "preprocess.sor=true");  // the default value: not a change
+  const auto c = job_changes(j);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0], (std::pair<std::string, std::string>{"segment.h_mm", "120"}));  // file order, not --set order
+  EXPECT_EQ(c[1], (std::pair<std::string, std::string>{"output.zone_mm", "2"}));
+  // Setting a key back to its default removes it from the list.
+  for (const auto& k : job_keys())
+    if (k.name == "output.zone_mm") apply_override(j, k.name + "=" + k.default_value);
+  const auto d = job_changes(j);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].first, "segment.h_mm");
+}

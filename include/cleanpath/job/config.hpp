@@ -79,6 +79,10 @@ struct JobKeyInfo {
 std::vector<std::pair<std::string, std::string>> job_values(const JobConfig& job);
 /// Every key, in file order.
 std::vector<JobKeyInfo> job_keys();
+/// The keys whose value in `job` differs from the default (`JobConfig{}`), with the value as YAML
+/// text, in file order (the order of job_keys()): what a program header and plan.json say about the
+/// job. Empty when every key is at its default.
+std::vector<std::pair<std::string, std::string>> job_changes(const JobConfig& job);
 
 /// Loads a job YAML file over the defaults. Throws Error naming the file and key on any problem.
 JobConfig load_job(const std::filesystem::path& path);
