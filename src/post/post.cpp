@@ -11,6 +11,10 @@
 
 namespace cleanpath {
 
+std::string rapid_target_name(std::size_t routine, std::size_t index) {
+  return fmt::format("p{}_{}", routine + 1, index + 1);
+}
+
 std::vector<std::string> post_dialects() { return {"rapid", "krl", "urscript", "csv"}; }
 
 std::vector<PostFile> post_program(const Program& program, const std::string& dialect) {

@@ -273,7 +273,7 @@ class Writer {
       const ProgramTarget& t = rt.targets[i];
       const bool first = i == 0, last = i + 1 == rt.targets.size();
       const bool fine = t.fine || t.dwell_s > 0 || last || zone_ == "fine";
-      const std::string name = fmt::format("p{}_{}", r + 1, i + 1);
+      const std::string name = rapid_target_name(r, i);
       Block b;
       b.robtarget = fmt::format("  CONST robtarget {} := [{},{},[{},{},{},{}],[9E9,9E9,9E9,9E9,9E9,9E9]];", name,
                                 vec_text(t.position), quat_text(t.orientation), t.conf[0], t.conf[1], t.conf[2],

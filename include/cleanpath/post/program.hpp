@@ -66,6 +66,11 @@ struct PostFile {
   std::string content;
 };
 
+/// The name RAPID gives target `index` (0-based) of routine `routine` (0-based, the position in
+/// Program::routines): "p<routine+1>_<index+1>", e.g. p2_545. The report and plan.json name
+/// targets this way too, so an operator finds a violation's target in the program.
+std::string rapid_target_name(std::size_t routine, std::size_t index);
+
 /// Dialect names: "rapid", "krl", "urscript", "csv".
 std::vector<std::string> post_dialects();
 /// Formats the program in one dialect. Throws Error for an unknown dialect or an unrepresentable
