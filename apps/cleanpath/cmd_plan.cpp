@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <optional>
 
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/core/error.hpp"
@@ -14,6 +15,7 @@
 #include "cleanpath/core/log.hpp"
 #include "cleanpath/job/pipeline.hpp"
 #include "cleanpath/job/plan_json.hpp"
+#include "cleanpath/job/verdict.hpp"
 #include "cleanpath/post/check.hpp"
 #include "cleanpath/report/html.hpp"
 #include "command.hpp"
@@ -59,65 +61,88 @@ std::string metrics_text(const JobResult& r) {
 
 }  // namespace
 
-/// Writes plan.json, trajectory.csv, the report and (gate permitting) the programs. Returns the exit
-/// code: 0, or 3 when the safety gate failed (programs only with force). Shared with `demo`.
+/// The programs' header comment lines: version, job (the keys that differ from the defaults), scan,
+/// date, metrics and, when forced past the gate, every violation.
+std::vector<std::string> program_header(const JobResult& r, const JobConfig& job, bool timestamp,
+                                        const std::vector<std::string>& target_names) {
+  std::vector<std::string> header = {fmt::format("cleanpath {}", CLEANPATH_VERSION)};
+  if (!job.source.empty()) header.push_back(fmt::format("job file: {}", job.source.string()));
+  const auto changed = job_changes(job);
+  if (changed.empty()) header.push_back("job: defaults");
+  for (const auto& [key, value] : changed) header.push_back(fmt::format("job: {} = {}", key, value));
+  header.push_back(fmt::format("scan: {}", r.scan_name));
+  if (timestamp) header.push_back("date: " + utc_timestamp());
+  const PlanMetrics& m = r.plan.metrics;
+  header.push_back(fmt::format("robot {}, {} region(s), {} targets, area {:.3f} m2, cycle {:.0f} s, {:.2f} m2/h",
+                               r.robot_setup.model, r.robot->ranges.size(), m.targets, m.surface_area_m2, m.cycle_time_s,
+                               m.efficiency_m2_per_h));
+  header.push_back(fmt::format("coverage {:.2f} %, standoff error max {:.3f} mm, incidence max {:.2f} deg",
+                               100 * r.coverage.coverage_fraction, r.coverage.standoff_error_mm.max,
+                               r.coverage.incidence_deg.max));
+  if (!r.safety.ok()) {
+    header.push_back(fmt::format("WARNING: written with --force although the safety gate failed: {}", r.safety.summary()));
+    for (const Violation& v : r.safety.violations)
+      header.push_back(fmt::format("WARNING: target {} {}: {}", target_label(target_names, v.target), v.check, v.detail));
+  }
+  return header;
+}
+
+/// Writes plan.json, trajectory.csv, the report and (gate permitting) the programs as one set
+/// (core/file.hpp OutputSet): afterwards `dir` holds this run's outputs only, a refused run leaves
+/// no program of an earlier run behind. Returns the exit code: 0, or 3 when the safety gate failed
+/// (programs only with force). Shared with `demo`.
 int write_plan_outputs(const JobResult& r, const JobConfig& job, const std::filesystem::path& dir, bool timestamp,
                        bool force) {
+  const Verdict verdict = job_verdict(r, force);
+  const std::vector<std::string> names = program_target_names(r);
+  // Everything is produced (and the programs checked) in memory before anything is written.
+  std::optional<Program> prog;
+  if (r.robot) {
+    prog = build_program(*r.robot, r.robot_setup, tool_data(job), job.plan.travel_speed_mm_s,
+                         program_header(r, job, timestamp, names));
+    prog->zone_mm = job.output.zone_mm;
+    prog->turntable = job.robot.turntable;
+    prog->laser_signal = job.output.laser_signal;
+    check_target_names(r, *prog);
+  }
+  std::vector<std::pair<std::string, std::vector<PostFile>>> programs;
+  for (const std::string& d : programs_written(r, job, force)) {
+    std::vector<PostFile> files = post_program(*prog, d);
+    const auto problems = check_program(files);
+    if (!problems.empty())
+      throw Error(dir / d, fmt::format("generated program failed its own check: {}", format_problem(problems.front())));
+    programs.emplace_back(d, std::move(files));
+  }
   PlanJsonOptions po;
   po.timestamp = timestamp;
   po.version = CLEANPATH_VERSION;
+  po.force = force;
+  po.program = prog ? &*prog : nullptr;
   const nlohmann::json pj = plan_to_json(r, job, po);
-  // Programs are produced (and checked) in memory before anything is written.
-  std::vector<std::pair<std::string, std::vector<PostFile>>> programs;
-  const bool gate = r.safety.ok();
-  if (r.robot && (gate || force)) {
-    std::vector<std::string> header = {fmt::format("cleanpath {}", CLEANPATH_VERSION),
-                                       fmt::format("job: {}", job.source.empty() ? "defaults" : job.source.string()),
-                                       fmt::format("scan: {}", r.scan_name)};
-    if (timestamp) header.push_back("date: " + utc_timestamp());
-    const PlanMetrics& m = r.plan.metrics;
-    header.push_back(fmt::format("robot {}, {} region(s), {} targets, area {:.3f} m2, cycle {:.0f} s, {:.2f} m2/h",
-                                 r.robot_setup.model, r.robot->ranges.size(), m.targets, m.surface_area_m2, m.cycle_time_s,
-                                 m.efficiency_m2_per_h));
-    header.push_back(fmt::format("coverage {:.2f} %, standoff error max {:.3f} mm, incidence max {:.2f} deg",
-                                 100 * r.coverage.coverage_fraction, r.coverage.standoff_error_mm.max,
-                                 r.coverage.incidence_deg.max));
-    if (!gate) {
-      header.push_back(fmt::format("WARNING: written with --force although the safety gate failed: {}", r.safety.summary()));
-      for (const Violation& v : r.safety.violations)
-        header.push_back(fmt::format("WARNING: target {} {}: {}", v.target, v.check, v.detail));
-    }
-    Program prog = build_program(*r.robot, r.robot_setup, tool_data(job), job.plan.travel_speed_mm_s, header);
-    prog.zone_mm = job.output.zone_mm;
-    prog.turntable = job.robot.turntable;
-    prog.laser_signal = job.output.laser_signal;
-    for (const std::string& d : job.output.formats) {
-      std::vector<PostFile> files = post_program(prog, d);
-      const auto problems = check_program(files);
-      if (!problems.empty())
-        throw Error(dir / d, fmt::format("generated program failed its own check: {}", format_problem(problems.front())));
-      programs.emplace_back(d, std::move(files));
-    }
-  }
-  write_file_atomic(dir / "plan.json", pj.dump(1) + "\n");
-  write_file_atomic(dir / "trajectory.csv", trajectory_csv(r));
   report::ReportCloud rc = report::make_report_cloud(r.part, r.slices);
   rc.coverage.assign(r.coverage.count.begin(), r.coverage.count.end());
   rc.standoff_mm = r.coverage.standoff_mm;
-  report::write_report(dir / "plan.json", pj, rc);
+
+  OutputSet out(dir);
+  out.write("plan.json", pj.dump(1) + "\n");
+  out.write("trajectory.csv", trajectory_csv(r));
+  report::write_report(out.path("plan.json"), pj, rc);
   for (const auto& [d, files] : programs)
-    for (const PostFile& f : files) write_file_atomic(dir / d / f.name, f.content);
-  if (!gate) {
+    for (const PostFile& f : files) out.write(std::filesystem::path(d) / f.name, f.content);
+  out.commit();
+
+  if (verdict != Verdict::pass) {
     std::string s = fmt::format("safety gate: {}\n", r.safety.summary());
     for (std::size_t i = 0; i < r.safety.violations.size() && i < 10; ++i) {
       const Violation& v = r.safety.violations[i];
-      s += fmt::format("  target {} {}: {}\n", v.target, v.check, v.detail);
+      s += fmt::format("  target {} {}: {}\n", target_label(names, v.target), v.check, v.detail);
     }
     if (r.safety.violations.size() > 10) s += fmt::format("  ... {} more in plan.json\n", r.safety.violations.size() - 10);
-    s += force ? "programs written anyway (--force), with every violation in their headers\n"
-               : "no robot program written (the report marks the failures; --force writes it anyway)\n";
+    s += verdict == Verdict::forced ? "programs written anyway (--force), with every violation in their headers\n"
+                                    : "no robot program written, none of an earlier run left in the folder (the report "
+                                      "marks the failures; --force writes them anyway)\n";
     std::fputs(s.c_str(), stderr);  // even with -q: the user must know why there is no program
-    return force ? kExitOk : kExitUnsafe;
+    return verdict == Verdict::forced ? kExitOk : kExitUnsafe;
   }
   return kExitOk;
 }
@@ -138,8 +163,7 @@ int run_plan(const PlanArgs& a) {
   out(metrics_text(r));
   const int code = write_plan_outputs(r, job, a.outdir, !a.no_timestamp, a.force);
   std::string wrote = "plan.json, trajectory.csv, report.html, preview.png, surface.ply";
-  if (r.robot && (r.safety.ok() || a.force))
-    for (const auto& d : job.output.formats) wrote += ", " + d + "/";
+  for (const auto& d : programs_written(r, job, a.force)) wrote += ", " + d + "/";
   out(fmt::format("wrote {}/: {}\n", a.outdir, wrote));
   return code;
 }

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "cleanpath/core/time.hpp"
+#include "cleanpath/job/verdict.hpp"
 #include "cleanpath/robot/kinematics.hpp"
 
 namespace cleanpath {
@@ -170,9 +171,24 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                   {"regions", regions},
                   {"calibration", job.robot.calibration_source}};
   }
+  // The verdict and what the operator reads first (job/verdict.hpp).
+  const std::vector<std::string> names = program_target_names(r);
   json viol = json::array();
-  for (const Violation& v : r.safety.violations) viol.push_back({{"target", v.target}, {"check", v.check}, {"detail", v.detail}});
+  for (const Violation& v : r.safety.violations)
+    viol.push_back({{"target", v.target},
+                    {"target_name", v.target < names.size() ? names[v.target] : std::string()},
+                    {"check", v.check},
+                    {"detail", v.detail}});
   j["safety"] = {{"ok", r.safety.ok()}, {"summary", r.safety.summary()}, {"violations", viol}};
+  j["verdict"] = verdict_name(job_verdict(r, o.force));
+  j["programs"] = programs_written(r, job, o.force);
+  if (o.program) {
+    json turns = json::array();
+    for (const TurnStep& t : turn_steps(*o.program))
+      turns.push_back({{"routine", t.routine}, {"turn_deg", t.turn_deg}, {"turntable", t.turntable},
+                       {"instruction", t.instruction}});
+    j["turns"] = turns;
+  }
 
   json notes = json::array();
   for (const auto& n : r.slices.merged_notes) notes.push_back(n);
@@ -188,6 +204,10 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
   json jobj = json::object();
   for (const auto& [k, v] : job_values(job)) jobj[k] = job_value(v);
   j["job"] = jobj;
+  json changed = json::array();
+  for (const auto& [k, v] : job_changes(job)) changed.push_back({{"key", k}, {"value", job_value(v)}});
+  j["job_changed"] = changed;
+  if (!job.source.empty()) j["job_file"] = job.source.string();
   return j;
 }
 

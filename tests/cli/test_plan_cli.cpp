@@ -3,6 +3,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
 #include "../support/test_support.hpp"
 
 namespace cleanpath {
@@ -82,5 +87,166 @@ TEST(CompareLayeringCli, BothModesSideBySide) {
     EXPECT_GT(double(m["cycle_time_s"]), 0);
   }
 }
+}  // namespace
+}  // namespace cleanpath
+
+// All-or-nothing outputs, program headers and the verdict (issue 14): `plan` into a folder that
+// already holds a run's outputs leaves that run's outputs only.
+namespace cleanpath {
+namespace {
+namespace fs = std::filesystem;
+
+/// The demo's scan and calibration (the sample cell, where the gate passes), made once per test.
+struct Cell {
+  test::TempDir t;
+  fs::path scan, calib;
+  Cell() {
+    const auto r = test::run_cli({"-q", "demo", "-o", (t / "demo").string(), "--points", "60000", "--no-timestamp"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    scan = t / "demo/scan.ply";
+    calib = t / "demo/calib.yaml";
+  }
+  /// `plan SCAN -o OUT` in the sample cell with extra arguments.
+  test::CliResult plan(const fs::path& scan_file, const fs::path& out, std::vector<std::string> extra = {}) const {
+    std::vector<std::string> a = {"-q",    "plan",  scan_file.string(), "-o", out.string(), "--no-timestamp",
+                                  "--set", "robot.calibration=" + calib.string(), "--set", "tool.mount_tilt_deg=30"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return test::run_cli(a);
+  }
+};
+
+std::vector<std::string> files_in(const fs::path& dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+nlohmann::json plan_json(const fs::path& out) { return nlohmann::json::parse(test::read_bytes(out / "plan.json")); }
+
+TEST(PlanOutputs, ARefusedRerunLeavesNoProgramOfTheEarlierRunAndKeepsTheUsersFiles) {
+  const Cell cell;
+  const fs::path out = cell.t / "out";
+  fs::create_directories(out);
+  fs::copy_file(cell.scan, out / "scan.ply");  // plan OUT/scan.ply -o OUT: the scan stays
+  test::write_bytes(out / "notes.txt", "the operator's notes");
+  const std::string scan_bytes = test::read_bytes(out / "scan.ply");
+
+  const auto first = cell.plan(out / "scan.ply", out, {"--set", "output.formats=[rapid, krl]"});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  ASSERT_FALSE(files_in(out / "rapid").empty());
+  ASSERT_FALSE(files_in(out / "krl").empty());
+  EXPECT_EQ(plan_json(out)["verdict"], "pass");
+  EXPECT_EQ(plan_json(out)["programs"], nlohmann::json({"rapid", "krl"}));
+
+  // The same plan, refused: a 1 mm workspace box far from the part.
+  const auto second = cell.plan(out / "scan.ply", out, {"--set", "output.formats=[rapid, krl]", "--set",
+                                                        "safety.workspace=[0, 0, 0, 1, 1, 1]"});
+  EXPECT_EQ(second.exit_code, 3) << second.err;
+  EXPECT_NE(second.err.find("no robot program written"), std::string::npos) << second.err;
+  EXPECT_FALSE(fs::exists(out / "rapid")) << "the earlier run's RAPID program is still there";
+  EXPECT_FALSE(fs::exists(out / "krl")) << "the earlier run's KRL program is still there";
+  const auto j = plan_json(out);
+  EXPECT_EQ(j["verdict"], "refused");
+  EXPECT_EQ(j["programs"], nlohmann::json::array());
+  EXPECT_FALSE(j["safety"]["ok"]);
+  ASSERT_FALSE(j["safety"]["violations"].empty());
+  const std::string name = j["safety"]["violations"][0]["target_name"];
+  EXPECT_EQ(name.rfind("p", 0), 0u) << name;
+  EXPECT_NE(second.err.find("target " + name + " workspace"), std::string::npos) << second.err;
+  // The report shows this plan's verdict.
+  EXPECT_NE(test::read_bytes(out / "report.html").find("\"verdict\":\"refused\""), std::string::npos);
+  // The user's files are untouched; no temporary is left.
+  EXPECT_EQ(test::read_bytes(out / "scan.ply"), scan_bytes);
+  EXPECT_EQ(test::read_bytes(out / "notes.txt"), "the operator's notes");
+  for (const std::string& f : files_in(out)) EXPECT_EQ(f.find(".tmp-"), std::string::npos) << f;
+  EXPECT_EQ(files_in(out), (std::vector<std::string>{".cleanpath-outputs", "notes.txt", "plan.json", "preview.png",
+                                                     "report.html", "scan.ply", "surface.ply", "trajectory.csv"}));
+}
+
+TEST(PlanOutputs, ADialectOrModuleNoLongerProducedIsGone) {
+  const Cell cell;
+  const fs::path out = cell.t / "out", fresh = cell.t / "fresh";
+  // First every dialect, on thin layers (more targets: a RAPID program split into more modules).
+  const auto first = cell.plan(cell.scan, out, {"--set", "segment.h_mm=50"});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  for (const char* d : {"rapid", "krl", "urscript", "csv"}) ASSERT_TRUE(fs::is_directory(out / d)) << d;
+  const auto modules_before = files_in(out / "rapid");
+  // Then RAPID only, on the default layers.
+  const std::vector<std::string> second_args = {"--set", "output.formats=[rapid]"};
+  ASSERT_EQ(cell.plan(cell.scan, out, second_args).exit_code, 0);
+  ASSERT_EQ(cell.plan(cell.scan, fresh, second_args).exit_code, 0);
+  for (const char* d : {"krl", "urscript", "csv"}) EXPECT_FALSE(fs::exists(out / d)) << d << "/ is left from the first run";
+  // The RAPID folder holds exactly what the second run writes, byte for byte.
+  const auto modules = files_in(out / "rapid");
+  EXPECT_EQ(modules, files_in(fresh / "rapid"));
+  EXPECT_GT(modules_before.size(), modules.size()) << "the first run should write more modules (the test's premise)";
+  for (const std::string& m : modules) EXPECT_EQ(test::read_bytes(out / "rapid" / m), test::read_bytes(fresh / "rapid" / m)) << m;
+  EXPECT_EQ(files_in(out), files_in(fresh));
+}
+
+TEST(PlanOutputs, ProgramHeadersAndPlanJsonListTheJobKeysThatDiffer) {
+  const Cell cell;
+  const fs::path out = cell.t / "out";
+  const fs::path job = cell.t / "job.yaml";
+  test::write_bytes(job, "segment:\n  h_mm: 120\n");
+  const auto r = cell.plan(cell.scan, out, {"-c", job.string(), "--set", "output.zone_mm=2", "--set",
+                                            "output.formats=[rapid, krl]"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string mod;
+  for (const std::string& f : files_in(out / "rapid")) mod += test::read_bytes(out / "rapid" / f);
+  for (const std::string& line : {"! job file: " + job.string(), std::string("! job: segment.h_mm = 120"),
+                                 std::string("! job: tool.mount_tilt_deg = 30"), std::string("! job: output.zone_mm = 2"),
+                                 std::string("! job: output.formats = [rapid, krl]")})
+    EXPECT_NE(mod.find(line), std::string::npos) << line;
+  EXPECT_EQ(mod.find("job: defaults"), std::string::npos);
+  std::string krl;
+  for (const std::string& f : files_in(out / "krl")) krl += test::read_bytes(out / "krl" / f);
+  EXPECT_NE(krl.find("job: segment.h_mm = 120"), std::string::npos);
+  // plan.json: the same keys, in the job file's order.
+  const auto j = plan_json(out);
+  std::vector<std::string> keys;
+  for (const auto& c : j["job_changed"]) keys.push_back(c["key"]);
+  const std::vector<std::string> expected = {"segment.h_mm", "tool.mount_tilt_deg", "robot.calibration", "output.formats",
+                                             "output.zone_mm"};
+  EXPECT_EQ(keys, expected);
+  EXPECT_EQ(j["job_changed"][0]["value"], 120);
+  EXPECT_EQ(j["job_file"], job.string());
+}
+
+TEST(PlanOutputs, ForcedViolationsAreNamedAsTheProgramNamesTheirTargets) {
+  const Cell cell;
+  const fs::path out = cell.t / "out";
+  // A workspace that cuts the apex off (robot z up to 1150 mm): ~1100 of ~7000 targets outside it.
+  const auto r = cell.plan(cell.scan, out, {"--force", "--set", "output.formats=[rapid]", "--set",
+                                            "safety.workspace=[-10000, -10000, -10000, 10000, 10000, 1150]"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = plan_json(out);
+  EXPECT_EQ(j["verdict"], "forced");
+  const auto& v = j["safety"]["violations"];
+  ASSERT_GT(v.size(), 10u);
+  std::string mod;
+  for (const std::string& f : files_in(out / "rapid")) mod += test::read_bytes(out / "rapid" / f);
+  // Violations across the plan: each name is declared in the
+  // program at that target's place: same height and same distance from the part axis (the
+  // program's work object is the part frame turned by the region's turn about the axis).
+  for (std::size_t k = 0; k < v.size(); k += v.size() / 7) {
+    const std::string name = v[k]["target_name"];
+    const auto& t = j["targets"][std::size_t(v[k]["target"])];
+    const std::string decl = "CONST robtarget " + name + " := [[";
+    const auto at = mod.find(decl);
+    ASSERT_NE(at, std::string::npos) << name;
+    double x = 0, y = 0, z = 0;
+    ASSERT_EQ(std::sscanf(mod.c_str() + at + decl.size(), "%lf,%lf,%lf", &x, &y, &z), 3) << name;
+    const auto& p = t["position_part"];
+    EXPECT_NEAR(z, double(p[2]), 0.01) << name;
+    EXPECT_NEAR(std::hypot(x, y), std::hypot(double(p[0]), double(p[1])), 0.01) << name;
+    EXPECT_NE(mod.find("! WARNING: target " + name + " workspace:"), std::string::npos) << name;
+  }
+  const std::string first_name = v[0]["target_name"];
+  EXPECT_NE(r.err.find("target " + first_name + " workspace"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace cleanpath

@@ -15,6 +15,8 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "support/test_support.hpp"
 
 
@@ -159,6 +161,49 @@ TEST(AtomicOutputs, SignalBeforeAnyWriteLeavesNothing) {
   if (fs::exists(dir, ec)) {
     EXPECT_TRUE(temp_files(dir).empty());
   }
+}
+
+// All-or-nothing outputs (issue 14): a `plan` rerun that would refuse the plan, stopped by SIGTERM
+// while it stages its outputs, leaves the previous set (its plan.json and its programs) or the new
+// one (a refused plan.json and no program), never the new plan beside the old programs, and no
+// staging folder.
+TEST(AtomicOutputs, PlanInterruptedWhileStagingLeavesTheOldSetOrTheNewOne) {
+  TempDir t;
+  const fs::path dir = t / "cell";
+  const CliResult first = run_cli({"-q", "demo", "-o", dir.string(), "--points", "150000"});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  ASSERT_TRUE(fs::is_directory(dir / "rapid"));
+  const std::string old_plan = read_bytes(dir / "plan.json");
+  const std::vector<std::string> args = {"-q", "plan", (dir / "scan.ply").string(), "-o", dir.string(), "--set",
+                                         "robot.calibration=" + (dir / "calib.yaml").string(), "--set",
+                                         "tool.mount_tilt_deg=30", "--set", "safety.workspace=[0, 0, 0, 1, 1, 1]"};
+  TempDir io;
+  Background bg(args, io);
+  ASSERT_GT(bg.pid, 0);
+  bool staging = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (!staging && std::chrono::steady_clock::now() < deadline && bg.running()) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      if (e.path().filename().string().rfind(".cleanpath-set.tmp-", 0) == 0) staging = true;
+    if (!staging) std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  if (staging) ::kill(bg.pid, SIGTERM);
+  const int code = staging ? bg.wait() : 3;
+  if (!staging) bg.pid = -1;
+  EXPECT_TRUE(code == 128 + SIGTERM || code == 3) << code << ": " << read_bytes(io / "stderr");
+  EXPECT_TRUE(temp_files(dir).empty()) << testing::PrintToString(temp_files(dir));
+  const std::string now = read_bytes(dir / "plan.json");
+  if (now == old_plan) {
+    for (const char* d : {"rapid", "krl", "urscript", "csv"}) EXPECT_TRUE(fs::is_directory(dir / d)) << d;
+  } else {
+    const auto j = nlohmann::json::parse(now);
+    EXPECT_EQ(j["verdict"], "refused");
+    for (const char* d : {"rapid", "krl", "urscript", "csv"}) EXPECT_FALSE(fs::exists(dir / d)) << d;
+  }
+  EXPECT_TRUE(fs::exists(dir / "scan.ply"));
+  EXPECT_TRUE(fs::exists(dir / "calib.yaml"));
+  if (!staging) GTEST_SKIP() << "the plan ended before its staging folder was seen";
 }
 
 // The static half of the guarantee: no source file outside core/file.cpp opens a file for writing

@@ -5,12 +5,15 @@
 
 #include "cleanpath/job/config.hpp"
 #include "cleanpath/job/pipeline.hpp"
+#include "cleanpath/post/program.hpp"
 
 namespace cleanpath {
 
 struct PlanJsonOptions {
   bool timestamp = true;  ///< include "created" (UTC) and the stages' wall times; off for byte-identical reruns
   std::string version;    ///< cleanpath version string
+  bool force = false;     ///< --force: programs written although the gate failed ("verdict": "forced")
+  const Program* program = nullptr;  ///< the program built from this plan, when there is one ("turns")
 };
 
 /// The whole plan as JSON (docs/plan-schema.md). Deterministic apart from "created".
