@@ -11,9 +11,12 @@
 //    pan and zoom move the picture.
 // 5. The unfolded map canvas is drawn; the "</script>" string in the job block is shown as text,
 //    not run.
+// 6. The verdict banner is at the top, in view without scrolling: PASS for the fixture; REFUSED (in
+//    another colour) for the same plan marked refused, with its violations by program target name
+//    (12, then "N more in plan.json"), the part turns and the notes.
 // Exit 0 all passed, 1 a check failed, 77 skipped (no chromium on this machine).
 import { execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, rmSync, statSync, writeFileSync } from 'node:fs';
+import { existsSync, mkdirSync, readFileSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { delimiter, join, resolve } from 'node:path';
 import { pathToFileURL } from 'node:url';
@@ -113,6 +116,25 @@ try {
   }, [a.toString('base64'), b.toString('base64')]);
   const shot = () => page.locator('#view3d').screenshot();
 
+  // The verdict banner opens the page, visible without scrolling: PASS for this plan.
+  const banner = async () => {
+    const b = page.locator('#verdict');
+    const box = await b.boundingBox();
+    const vp = page.viewportSize();
+    return {
+      verdict: await b.getAttribute('data-verdict'),
+      word: await page.locator('#verdict .verdict-word').innerText(),
+      text: await b.innerText(),
+      seen: box !== null && box.y >= 0 && box.y + 40 <= vp.height && (await page.evaluate(() => window.scrollY)) === 0,
+      colour: await page.locator('#verdict .verdict-word').evaluate((e) => getComputedStyle(e).backgroundColor),
+    };
+  };
+  const pass = await banner();
+  check(pass.verdict === 'pass' && pass.word === 'PASS' && /Programs written: rapid\/, krl\//.test(pass.text),
+    'the banner says PASS and names the programs written', `${pass.word}: ${pass.text}`);
+  check(pass.seen, 'the banner is in view without scrolling');
+  check(pass.text.includes('fixture: one target per slice'), 'the banner lists the plan\'s notes', pass.text);
+
   const s0 = await shot();
   const st = await stats(s0);
   check(st.std > 8 && st.colours > 100, '3D view is not blank', `std ${st.std.toFixed(1)}, ${st.colours} colours`);
@@ -206,6 +228,37 @@ try {
   check(dm > 0, 'marking uncovered points changes the unfolded map', `${(100 * dm).toFixed(3)} % of pixels changed`);
   await page.screenshot({ path: join(work, 'page.png') });
 
+  // A refused plan (the gate failed, exit 3): a red REFUSED banner, the violations by their program
+  // target names, at most 12 with "N more in plan.json", the part turns and the notes.
+  const refusedDir = join(work, 'refused');
+  mkdirSync(refusedDir, { recursive: true });
+  const refusedPlan = JSON.parse(readFileSync(join(work, 'plan.json'), 'utf8'));
+  refusedPlan.verdict = 'refused';
+  refusedPlan.programs = [];
+  refusedPlan.safety = {
+    ok: false,
+    summary: '15 standoff',
+    violations: Array.from({ length: 15 }, (_, k) => ({ target: 540 + k, target_name: `p2_${545 + k}`, check: 'standoff',
+      detail: `focal point ${(1.5 + k / 10).toFixed(2)} mm from the surface (limit 1 mm)` })),
+  };
+  refusedPlan.turns = [{ routine: 'region_1', turn_deg: 0, turntable: false, instruction: 'Run region_1 (no turn).' },
+    { routine: 'region_2', turn_deg: 120, turntable: false, instruction: 'Turn the part by 120.00 deg about its axis, then run region_2.' }];
+  refusedPlan.notes = ['2 regions of 180.0 deg: the part is turned between them', 'laser pulse energy capped at 20 mJ'];
+  writeFileSync(join(refusedDir, 'plan.json'), JSON.stringify(refusedPlan));
+  execFileSync(cli, ['-q', 'report', join(refusedDir, 'plan.json'), '--no-preview']);
+  await page.goto(pathToFileURL(join(refusedDir, 'report.html')).href);
+  await page.waitForSelector('body[data-ready="1"]', { timeout: 60000 });
+  const refused = await banner();
+  check(refused.verdict === 'refused' && refused.word === 'REFUSED' && /no robot program written/.test(refused.text),
+    'a refused plan\'s banner says REFUSED, no program written', `${refused.word}: ${refused.text}`);
+  check(refused.seen, 'the REFUSED banner is in view without scrolling');
+  check(refused.colour !== pass.colour, 'REFUSED is not shown in PASS\'s colour', `${refused.colour} vs ${pass.colour}`);
+  check(/p2_545 standoff: focal point 1\.50 mm from the surface \(limit 1 mm\)/.test(refused.text) &&
+    refused.text.includes('p2_556') && !refused.text.includes('p2_557') && /3 more in plan\.json/.test(refused.text),
+    'the banner lists 12 violations by target name, value and limit, then "3 more in plan.json"', refused.text);
+  check(refused.text.includes('Turn the part by 120.00 deg about its axis, then run region_2.') &&
+    refused.text.includes('laser pulse energy capped at 20 mJ'), 'the banner lists the part turns and the notes', refused.text);
+
   // A plan with nothing optional (no layers, metrics, stages, job, robot; no surface.ply) opens too.
   const bare = join(work, 'bare');
   mkdirSync(bare, { recursive: true });
@@ -216,6 +269,7 @@ try {
   check(await page.evaluate(() => window.cleanpathViewer.targets === 2 && window.cleanpathViewer.points === 0),
     'a plan without optional blocks and without a cloud opens');
   check(await page.locator('#coloring option[value="coverage"]').isDisabled(), 'coverage colouring is offered only with coverage data');
+  check((await banner()).word === 'NO VERDICT', 'a plan without a safety result says it has no verdict');
 } finally {
   await browser.close();
 }

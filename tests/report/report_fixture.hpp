@@ -13,6 +13,7 @@
 //  - unfolded: report::unfolded_coords.
 // The job block carries a "</script>" string to prove the page escapes it.
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <Eigen/Geometry>
@@ -197,6 +198,12 @@ inline ReportFixture make_report_fixture(std::size_t points = 30000, double foca
                      {"incidence_deg", {{"max", inc_max}, {"mean", inc_sum / double(n)}}}};
   plan["stages"] = {{{"name", "synth"}, {"points_in", 0}, {"points_out", part.size()}},
                     {{"name", "segment"}, {"points_in", part.size()}, {"points_out", part.size()}}};
+  // The verdict block of a plan that passed the safety gate (docs/plan-schema.md).
+  plan["verdict"] = "pass";
+  plan["programs"] = {"rapid", "krl"};
+  plan["safety"] = {{"ok", true}, {"summary", fmt::format("all {} targets pass", targets.size())},
+                    {"violations", nlohmann::json::array()}};
+  plan["notes"] = {"fixture: one target per slice"};
   plan["job"] = {{"segment", {{"h_mm", seg.h_mm}, {"w_mm", seg.w_mm}, {"layering", "adaptive"}}},
                  {"tool", {{"focal_mm", L}}},
                  {"note", "fixture </script><script>window.__injected = 1</script> & <b>bold</b>"}};

@@ -7,6 +7,7 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { loadData } from './data.js';
 import { COVERAGE_CLASSES, coverageColor, css, kindColor, KIND_COLORS, sliceColor, standoffColor } from './colors.js';
 import { renderTables } from './tables.js';
+import { renderVerdict } from './verdict.js';
 import { UnfoldedMap } from './unfolded.js';
 
 const $ = (id) => document.getElementById(id);
@@ -353,6 +354,8 @@ class Viewer {
 function main() {
   const t0 = performance.now();
   const { plan, cloud } = loadData();
+  // The verdict first: it must show even where the 3D view cannot start (no WebGL).
+  renderVerdict(plan, $('verdict'));
   const t1 = performance.now();
   const v = new Viewer(plan, cloud);
   const t2 = performance.now();
