@@ -2,7 +2,7 @@
 // align, segment, plan, robot (with a calibration), verify; writes plan.json, trajectory.csv,
 // report.html (+ surface.ply, preview.png) and, when the safety gate passes, the robot programs
 // (OUTDIR/rapid, krl, urscript, csv). A plan that fails the gate exits 3 and writes no program unless
-// --force, which writes it with every violation listed in its header.
+// --force, which writes it with the violations listed in its header (the first 50; plan.json has all).
 #include <fmt/format.h>
 
 #include <cstdio>
@@ -74,7 +74,7 @@ std::string metrics_text(const JobResult& r) {
 }  // namespace
 
 /// The programs' header comment lines: version, job (the keys that differ from the defaults), scan,
-/// date, metrics and, when forced past the gate, every violation.
+/// date, metrics, the unscanned area and, when forced past the gate, the first 50 violations.
 std::vector<std::string> program_header(const JobResult& r, const JobConfig& job, bool timestamp,
                                         const std::vector<std::string>& target_names) {
   std::vector<std::string> header = {fmt::format("cleanpath {}", CLEANPATH_VERSION)};
@@ -85,16 +85,26 @@ std::vector<std::string> program_header(const JobResult& r, const JobConfig& job
   header.push_back(fmt::format("scan: {}", r.scan_name));
   if (timestamp) header.push_back("date: " + utc_timestamp());
   const PlanMetrics& m = r.plan.metrics;
-  header.push_back(fmt::format("robot {}, {} region(s), {} targets, area {:.3f} m2, cycle {:.0f} s, {:.2f} m2/h",
-                               r.robot_setup.model, r.robot->ranges.size(), m.targets, m.surface_area_m2, m.cycle_time_s,
-                               m.efficiency_m2_per_h));
-  header.push_back(fmt::format("coverage {:.2f} %, standoff error max {:.3f} mm, incidence max {:.2f} deg",
+  header.push_back(fmt::format("robot {}, {} region(s), {} targets, covered {:.3f} m2, cell cycle {:.0f} s, {:.2f} m2/h "
+                               "(laser-on {:.2f} m2/h)",
+                               r.robot_setup.model, r.robot->ranges.size(), m.targets, m.covered_area_m2,
+                               m.cell_cycle_time_s, m.efficiency_m2_per_h, m.laser_on_rate_m2_per_h));
+  header.push_back(fmt::format("coverage {:.2f} % of the scanned area, standoff error max {:.3f} mm, incidence max {:.2f} deg",
                                100 * r.coverage.coverage_fraction, r.coverage.standoff_error_mm.max,
                                r.coverage.incidence_deg.max));
+  if (r.unscanned.area_m2 >= kReportedUnscannedM2)
+    header.push_back(fmt::format("{}: {}", r.unscanned_policy == UnscannedPolicy::revolve ? "NOT MEASURED" : "NOT CLEANED",
+                                 describe(r.unscanned)));
   if (!r.safety.ok()) {
     header.push_back(fmt::format("WARNING: written with --force although the safety gate failed: {}", r.safety.summary()));
-    for (const Violation& v : r.safety.violations)
+    // The first violations (a program of thousands of comment lines helps nobody); all are in plan.json.
+    constexpr std::size_t kListed = 50;
+    for (std::size_t i = 0; i < r.safety.violations.size() && i < kListed; ++i) {
+      const Violation& v = r.safety.violations[i];
       header.push_back(fmt::format("WARNING: target {} {}: {}", target_label(target_names, v.target), v.check, v.detail));
+    }
+    if (r.safety.violations.size() > kListed)
+      header.push_back(fmt::format("WARNING: ... {} more violations in plan.json", r.safety.violations.size() - kListed));
   }
   return header;
 }
@@ -150,7 +160,7 @@ int write_plan_outputs(const JobResult& r, const JobConfig& job, const std::file
       s += fmt::format("  target {} {}: {}\n", target_label(names, v.target), v.check, v.detail);
     }
     if (r.safety.violations.size() > 10) s += fmt::format("  ... {} more in plan.json\n", r.safety.violations.size() - 10);
-    s += verdict == Verdict::forced ? "programs written anyway (--force), with every violation in their headers\n"
+    s += verdict == Verdict::forced ? "programs written anyway (--force), with the violations in their headers\n"
                                     : "no robot program written, none of an earlier run left in the folder (the report "
                                       "marks the failures; --force writes them anyway)\n";
     std::fputs(s.c_str(), stderr);  // even with -q: the user must know why there is no program

@@ -272,6 +272,7 @@ TEST(PlanOutputs, ForcedViolationsAreNamedAsTheProgramNamesTheirTargets) {
   // Violations across the plan: each name is declared in the
   // program at that target's place: same height and same distance from the part axis (the
   // program's work object is the part frame turned by the region's turn about the axis).
+  // The header lists the first 50 (a module of thousands of comment lines would help nobody).
   for (std::size_t k = 0; k < v.size(); k += v.size() / 7) {
     const std::string name = v[k]["target_name"];
     const auto& t = j["targets"][std::size_t(v[k]["target"])];
@@ -283,8 +284,11 @@ TEST(PlanOutputs, ForcedViolationsAreNamedAsTheProgramNamesTheirTargets) {
     const auto& p = t["position_part"];
     EXPECT_NEAR(z, double(p[2]), 0.01) << name;
     EXPECT_NEAR(std::hypot(x, y), std::hypot(double(p[0]), double(p[1])), 0.01) << name;
-    EXPECT_NE(mod.find("! WARNING: target " + name + " workspace:"), std::string::npos) << name;
+    if (k < 50) {
+      EXPECT_NE(mod.find("! WARNING: target " + name + " workspace:"), std::string::npos) << name;
+    }
   }
+  EXPECT_NE(mod.find(fmt::format("! WARNING: ... {} more violations in plan.json", v.size() - 50)), std::string::npos);
   const std::string first_name = v[0]["target_name"];
   EXPECT_NE(r.err.find("target " + first_name + " workspace"), std::string::npos) << r.err;
 }
