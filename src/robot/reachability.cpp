@@ -30,11 +30,15 @@ struct State {
 };
 using Layers = std::array<std::vector<State>, kConfigs>;
 
-// DP value: fewest jumps first, then least cost.
+// DP value: fewest laser-on jumps first, then fewest jumps, then least cost (the header).
 struct Value {
+  int laser_on_jumps = std::numeric_limits<int>::max();
   int jumps = std::numeric_limits<int>::max();
   double cost = std::numeric_limits<double>::infinity();
-  bool operator<(const Value& o) const { return jumps != o.jumps ? jumps < o.jumps : cost < o.cost; }
+  bool operator<(const Value& o) const {
+    if (laser_on_jumps != o.laser_on_jumps) return laser_on_jumps < o.laser_on_jumps;
+    return jumps != o.jumps ? jumps < o.jumps : cost < o.cost;
+  }
 };
 
 struct Back {
@@ -106,18 +110,23 @@ class ConfigDp {
  public:
   ConfigDp(std::size_t n, double max_step) : back_(n), max_step_(max_step) {}
 
-  void add(std::size_t i, std::vector<State>&& cur) {
+  /// laser: the move ending at target i is laser-on. A move into a reachable target bridges the
+  /// unreachable ones before it: it is laser-on when any of the moves it replaces is.
+  void add(std::size_t i, std::vector<State>&& cur, bool laser) {
+    laser_pending_ = laser_pending_ || laser;
     if (cur.empty()) return;
+    const bool on = laser_pending_;
+    laser_pending_ = false;
     ++reachable_;
     std::vector<Value> value(cur.size());
     auto& back = back_[i];
     back.assign(cur.size(), Back{});
     if (prev_states_.empty()) {
-      for (std::size_t s = 0; s < cur.size(); ++s) value[s] = {0, cur[s].cost};
+      for (std::size_t s = 0; s < cur.size(); ++s) value[s] = {0, 0, cur[s].cost};
     } else {
       const auto& pl = prev_states_;
       const auto& pv = prev_values_;
-      // Best predecessor for a jump (any state): fewest jumps, least cost.
+      // Best predecessor for a jump (any state): by the same order as every value.
       std::size_t best_prev = 0;
       for (std::size_t p = 1; p < pl.size(); ++p)
         if (pv[p] < pv[best_prev]) best_prev = p;
@@ -141,13 +150,14 @@ class ConfigDp {
             c += d + d * d;  // total travel, plus a preference for even steps
           }
           if (!ok) continue;
-          const Value v{pv[p].jumps, pv[p].cost + c + cur[s].cost};
+          const Value v{pv[p].laser_on_jumps, pv[p].jumps, pv[p].cost + c + cur[s].cost};
           if (v < best) {
             best = v;
             arg = static_cast<std::int32_t>(p);
           }
         }
-        const Value vj{pv[best_prev].jumps + 1, pv[best_prev].cost + cur[s].cost};
+        const Value vj{pv[best_prev].laser_on_jumps + (on ? 1 : 0), pv[best_prev].jumps + 1,
+                       pv[best_prev].cost + cur[s].cost};
         if (arg < 0 || vj < best) {
           best = vj;
           arg = static_cast<std::int32_t>(best_prev);
@@ -194,6 +204,7 @@ class ConfigDp {
   std::vector<Value> prev_values_;
   std::int64_t last_ = -1;
   int reachable_ = 0;
+  bool laser_pending_ = false;  // a laser-on move since the last reachable target
   double max_step_;
 };
 
@@ -215,7 +226,8 @@ std::vector<double> roll_samples(const ReachParams& params) {
 }
 
 ReachResult solve_path(const RobotModel& robot, const Eigen::Isometry3d& flange_to_tcp,
-                       const std::vector<Eigen::Isometry3d>& tcp_in_base, const ReachParams& params) {
+                       const std::vector<Eigen::Isometry3d>& tcp_in_base, const ReachParams& params,
+                       const std::vector<bool>& laser_on) {
   if (!(params.max_joint_step_deg > 0)) fail(fmt::format("robot.max_joint_step_deg must be > 0, got {}", params.max_joint_step_deg));
   if (!(params.roll_range_deg >= 0) || !std::isfinite(params.roll_step_deg))
     fail(fmt::format("roll range must be >= 0 and the step finite, got range {} step {}", params.roll_range_deg, params.roll_step_deg));
@@ -225,7 +237,12 @@ ReachResult solve_path(const RobotModel& robot, const Eigen::Isometry3d& flange_
   if (!(params.min_j5_deg >= 0) || !(params.soft_margin_deg >= 0))
     fail(fmt::format("min_j5_deg and soft_margin_deg must be >= 0, got {} and {}", params.min_j5_deg, params.soft_margin_deg));
 
+  if (!laser_on.empty() && laser_on.size() != tcp_in_base.size())
+    fail(fmt::format("{} laser flags for {} targets", laser_on.size(), tcp_in_base.size()));
+
   const std::size_t n = tcp_in_base.size();
+  // The move ending at target i is laser-on (every move without flags: the safe assumption).
+  const auto laser = [&](std::size_t i) { return laser_on.empty() || laser_on[i]; };
   const std::vector<double> rolls = roll_samples(params);
   // Per-target costs are averaged over the path, so their weight against the joint travel does
   // not depend on how finely the path is sampled.
@@ -246,7 +263,7 @@ ReachResult solve_path(const RobotModel& robot, const Eigen::Isometry3d& flange_
     });
     tbb::parallel_for(0, kConfigs, [&](int c) {
       for (std::size_t i = b0; i < b1; ++i)
-        dps[static_cast<std::size_t>(c)].add(i, std::move(block[i - b0][static_cast<std::size_t>(c)]));
+        dps[static_cast<std::size_t>(c)].add(i, std::move(block[i - b0][static_cast<std::size_t>(c)]), laser(i));
     });
   }
 
@@ -296,25 +313,47 @@ ReachResult solve_path(const RobotModel& robot, const Eigen::Isometry3d& flange_
   out.min_j5_deg = std::numeric_limits<double>::infinity();
   out.min_limit_margin_deg = std::numeric_limits<double>::infinity();
   const TargetReach* prev = nullptr;
-  int reachable = 0;
+  int reachable = 0, largest_joint = -1;
+  bool largest_on = false, pending = false;
   for (std::size_t i = 0; i < n; ++i) {
-    const TargetReach& t = out.targets[i];
+    TargetReach& t = out.targets[i];
+    pending = pending || laser(i);  // as the programme saw it (ConfigDp::add)
     if (!t.reachable) continue;
     ++reachable;
+    t.laser_on = pending;
+    pending = false;
     out.min_j5_deg = std::min(out.min_j5_deg, t.j5_deg);
     out.min_limit_margin_deg = std::min(out.min_limit_margin_deg, t.limit_margin_deg);
     if (t.jump_before) {
       ++out.jumps;
-    } else if (prev) {
-      for (int j = 0; j < 6; ++j) out.max_step_deg = std::max(out.max_step_deg, std::abs(t.joints[j] - prev->joints[j]) / kDeg);
+      if (t.laser_on) ++out.laser_on_jumps;
+    }
+    // Every move counts, jumps included: the largest step is what the robot really does.
+    if (prev) {
+      for (int j = 0; j < 6; ++j) {
+        const double d = std::abs(t.joints[j] - prev->joints[j]) / kDeg;
+        if (d > t.step_deg) t.step_deg = d, t.step_joint = j;
+      }
+      double& m = t.laser_on ? out.max_step_laser_on_deg : out.max_step_laser_off_deg;
+      m = std::max(m, t.step_deg);
+      if (t.step_deg > out.max_step_deg) out.max_step_deg = t.step_deg, largest_joint = t.step_joint, largest_on = t.laser_on;
     }
     prev = &t;
   }
   out.reachable_fraction = static_cast<double>(reachable) / static_cast<double>(n);
-  out.note = fmt::format("{}: {} of {} targets reachable in configuration cfx {}, {} jump{} above {} deg, "
-                         "min |J5| {:.1f} deg, min limit margin {:.1f} deg, largest joint step {:.2f} deg",
-                         robot.name, reachable, n, best, out.jumps, out.jumps == 1 ? "" : "s",
-                         params.max_joint_step_deg, out.min_j5_deg, out.min_limit_margin_deg, out.max_step_deg);
+  std::string jumps = fmt::format("{} joint jump{} above {} deg", out.jumps, out.jumps == 1 ? "" : "s",
+                                  params.max_joint_step_deg);
+  if (out.jumps > 0)
+    jumps += out.laser_on_jumps == 0 ? " (all on laser-off moves: reorientations with the laser off)"
+                                     : fmt::format(" ({} on laser-on moves)", out.laser_on_jumps);
+  std::string largest = fmt::format("largest joint step {:.2f} deg", out.max_step_deg);
+  if (largest_joint >= 0)
+    largest += fmt::format(" (J{}, laser-{} move; laser-on moves {:.2f} deg, laser-off moves {:.2f} deg)",
+                           largest_joint + 1, largest_on ? "on" : "off", out.max_step_laser_on_deg,
+                           out.max_step_laser_off_deg);
+  out.note = fmt::format("{}: {} of {} targets reachable in configuration cfx {}, {}, min |J5| {:.1f} deg, "
+                         "min limit margin {:.1f} deg, {}",
+                         robot.name, reachable, n, best, jumps, out.min_j5_deg, out.min_limit_margin_deg, largest);
   return out;
 }
 

@@ -17,8 +17,18 @@
 // the limits is worth up to about 10 degrees of extra travel of one joint. Targets without any
 // state in c are unreachable (skipped; the move goes from the
 // previous reachable target to the next); when no allowed move links two reachable targets the
-// programme takes a jump (counted, flagged on the target after it) rather than failing. The
-// configuration kept is the one reaching most targets, then with fewest jumps, then least cost.
+// programme takes a jump (counted, flagged on the target after it) rather than failing.
+//
+// Jumps under the laser (issue 14): a jump on a laser-on move turns the tool while it cleans (a
+// 360 deg unwinding of J4 or J6 is the robot dwelling on one spot of the composite, burning it),
+// one on a laser-off move is a reorientation the controller makes with the laser off (acceptable,
+// still reported). With per-target laser flags (the move ENDING at target i is laser-on when
+// laser_on[i], plan/path.hpp; a move bridging unreachable targets is laser-on when any of its moves
+// is) the programme minimises, in this order: laser-on jumps, all jumps, cost. So one laser-on jump
+// is worse than any number of laser-off ones: the programme moves a wrist flip to a laser-off move
+// (a layer transition, the approach) whenever one exists that can take it. Without flags every move
+// counts as laser-on. The configuration kept is the one reaching most targets, then the least
+// (laser-on jumps, jumps, cost).
 //
 // Limits: joint steps are checked between consecutive targets only (the controller interpolates in
 // Cartesian space between them, so a finely sampled path is needed for the check to mean the whole
@@ -51,6 +61,9 @@ struct TargetReach {
   double j5_deg = 0;         ///< |J5|: distance from the wrist singularity
   double limit_margin_deg = 0;  ///< distance of the nearest joint from its limit
   bool jump_before = false;  ///< the move from the previous reachable target exceeds the step limit
+  double step_deg = 0;       ///< largest joint change of that move (0 at the first reachable target)
+  int step_joint = -1;       ///< its joint, 0..5 (-1 at the first reachable target)
+  bool laser_on = true;      ///< that move is laser-on (as solve_path was told; true without flags)
   Eigen::Isometry3d flange = Eigen::Isometry3d::Identity();  ///< flange pose solved for (mm)
 };
 
@@ -59,17 +72,23 @@ struct ReachResult {
   double reachable_fraction = 0;
   double min_j5_deg = 0;            ///< over reachable targets (0 when none)
   double min_limit_margin_deg = 0;  ///< over reachable targets (0 when none)
-  double max_step_deg = 0;          ///< largest joint step between consecutive reachable targets (jumps excluded)
-  int jumps = 0;                    ///< discontinuities (moves above max_joint_step_deg)
+  double max_step_deg = 0;          ///< largest joint step between consecutive reachable targets, every move (jumps included)
+  double max_step_laser_on_deg = 0;   ///< the same over laser-on moves
+  double max_step_laser_off_deg = 0;  ///< the same over laser-off moves
+  int jumps = 0;                    ///< discontinuities (moves above max_joint_step_deg), laser on or off
+  int laser_on_jumps = 0;           ///< those on laser-on moves (the safety gate refuses them)
   int configuration = -1;           ///< ABB cfx of the kept arm configuration (-1: nothing reachable)
   std::string note;                 ///< one line for the report
 };
 
 /// tcp_in_base[i]: desired TCP pose in the base frame (mm); flange_to_tcp: the tool (TCP in the
-/// flange frame). See the file comment. Throws Error for bad parameters (non-positive step limit,
-/// negative roll range, min_j5 or soft margin, more than 3600 roll samples).
+/// flange frame); laser_on: empty (every move laser-on) or one flag per target, true when the move
+/// ending at that target is laser-on (Target::laser). See the file comment. Throws Error for bad
+/// parameters (non-positive step limit, negative roll range, min_j5 or soft margin, more than 3600
+/// roll samples, laser_on of another size than tcp_in_base).
 ReachResult solve_path(const RobotModel& robot, const Eigen::Isometry3d& flange_to_tcp,
-                       const std::vector<Eigen::Isometry3d>& tcp_in_base, const ReachParams& params);
+                       const std::vector<Eigen::Isometry3d>& tcp_in_base, const ReachParams& params,
+                       const std::vector<bool>& laser_on = {});
 
 /// The roll samples solve_path uses: 0, +-step, +-2 step, ... within [-range, range] (a full turn
 /// counted once), ascending.
