@@ -353,7 +353,9 @@ const std::vector<KeyDef>& keys() {
              s += fmt::format("{}{}", r + col ? ", " : "", j.robot.scan_to_robot->matrix()(r, col));
          return s + "]";
        }},
-      {"robot.max_joint_step_deg", "largest joint change between consecutive targets (degrees)",
+      {"robot.max_joint_step_deg",
+       "largest joint change between consecutive targets (degrees); a larger step goes on a laser-off move where one "
+       "can take it, the safety gate refuses one on a laser-on move",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.max_joint_step_deg = positive(n, c); },
        [](const JobConfig& j) { return num(j.robot.max_joint_step_deg); }},
       {"robot.roll_step_deg", "allowed turns of the tool about its axis, in steps of this (180: the galvo line's half turn only; 0: none)",

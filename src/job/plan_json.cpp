@@ -154,7 +154,10 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
     j["metrics"]["min_j5_deg"] = rb.min_j5_deg;
     j["metrics"]["min_limit_margin_deg"] = rb.min_limit_margin_deg;
     j["metrics"]["max_joint_step_deg"] = rb.max_step_deg;
+    j["metrics"]["max_joint_step_laser_on_deg"] = rb.max_step_laser_on_deg;
+    j["metrics"]["max_joint_step_laser_off_deg"] = rb.max_step_laser_off_deg;
     j["metrics"]["joint_jumps"] = rb.jumps;
+    j["metrics"]["laser_on_joint_jumps"] = rb.laser_on_jumps;
     json regions = json::array();
     for (std::size_t k = 0; k < rb.ranges.size(); ++k)
       regions.push_back({{"index", k},

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <tuple>
 #include <numbers>
 
 #include "cleanpath/core/error.hpp"
@@ -56,16 +57,21 @@ Attempt attempt(int n, double facing, const std::vector<CleaningPoint>& points, 
   for (std::size_t reg = 0; reg < r.ranges.size(); ++reg) {
     std::vector<std::size_t> idx;
     std::vector<Eigen::Isometry3d> poses;
+    std::vector<bool> laser;  // the move ending at the target is laser-on: no jump there (issue 14)
     for (std::size_t i = 0; i < ts.size(); ++i)
-      if (ts[i].region == static_cast<int>(reg)) idx.push_back(i), poses.push_back(r.tcp_in_base(i));
+      if (ts[i].region == static_cast<int>(reg))
+        idx.push_back(i), poses.push_back(r.tcp_in_base(i)), laser.push_back(ts[i].laser);
     if (idx.empty()) continue;
-    const ReachResult rr = solve_path(model, setup.flange_to_tcp, poses, setup.reach);
+    const ReachResult rr = solve_path(model, setup.flange_to_tcp, poses, setup.reach, laser);
     for (std::size_t k = 0; k < idx.size(); ++k) {
       r.reach[idx[k]] = rr.targets[k];
       if (rr.targets[k].reachable) ++a.reachable;
     }
     r.jumps += rr.jumps;
+    r.laser_on_jumps += rr.laser_on_jumps;
     r.max_step_deg = std::max(r.max_step_deg, rr.max_step_deg);
+    r.max_step_laser_on_deg = std::max(r.max_step_laser_on_deg, rr.max_step_laser_on_deg);
+    r.max_step_laser_off_deg = std::max(r.max_step_laser_off_deg, rr.max_step_laser_off_deg);
     if (rr.configuration >= 0) {
       r.min_j5_deg = std::min(r.min_j5_deg, rr.min_j5_deg);
       r.min_limit_margin_deg = std::min(r.min_limit_margin_deg, rr.min_limit_margin_deg);
@@ -107,7 +113,12 @@ RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const Point
   for (int n = lo; n <= hi; ++n) {
     Attempt a = attempt(n, facing, points, cloud, index, slices, pp, setup, model);
     const bool all = a.reachable == a.r.plan.path.targets.size() && a.r.jumps == 0;
-    if (!have || a.reachable > best.reachable) best = std::move(a), have = true;
+    // Otherwise the best: most targets reachable, then fewest laser-on jumps (the gate refuses
+    // them), then fewest jumps; the smallest count among equals.
+    const auto rank = [](const Attempt& x) {
+      return std::make_tuple(-static_cast<std::ptrdiff_t>(x.reachable), x.r.laser_on_jumps, x.r.jumps);
+    };
+    if (!have || rank(a) < rank(best)) best = std::move(a), have = true;
     if (all) break;
   }
   RegionsResult r = std::move(best.r);
@@ -115,6 +126,15 @@ RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const Point
     r.notes.push_back(fmt::format("{} of {} targets are not reachable by the {} with up to {} regions",
                                   r.plan.path.targets.size() - best.reachable, r.plan.path.targets.size(), model.name,
                                   hi));
+  if (r.laser_on_jumps > 0)
+    r.notes.push_back(fmt::format("{} joint jump{} above {} deg on laser-on moves (best of up to {} regions, {} kept): "
+                                  "the safety gate refuses them",
+                                  r.laser_on_jumps, r.laser_on_jumps == 1 ? "" : "s", setup.reach.max_joint_step_deg, hi,
+                                  r.ranges.size()));
+  else if (r.jumps > 0)
+    r.notes.push_back(fmt::format("{} joint jump{} above {} deg, all on laser-off moves: the robot reorients the "
+                                  "tool there with the laser off",
+                                  r.jumps, r.jumps == 1 ? "" : "s", setup.reach.max_joint_step_deg));
   if (r.ranges.size() > 1)
     r.notes.push_back(fmt::format("{} regions of {:.1f} deg: the part is turned between them", r.ranges.size(),
                                   360.0 / static_cast<double>(r.ranges.size())));

@@ -7,8 +7,12 @@
 // robot base as seen from the part axis, so it needs no turn). n is the smallest count (1..max) for
 // which every target of every region has an inverse-kinematics solution inside the joint limits with
 // no joint jump; n = 1 is a full closed ring per layer, n > 1 open arcs per region (plan/plan.hpp).
-// When no count up to max works the best one (most targets reachable) is kept and the unreachable
-// targets are reported (the safety gate then refuses the program).
+// When no count up to max works the best one is kept: most targets reachable, then fewest joint
+// jumps on laser-on moves (issue 14), then fewest jumps; the unreachable targets and the jumps are
+// reported, and the safety gate refuses the program when a target is unreachable or a laser-on move
+// steps a joint past the limit. Each region's reachability is solved with the targets' laser flags,
+// so a jump that cannot be avoided goes on a laser-off move when one can take it
+// (robot/reachability.hpp): a reorientation with the laser off, reported, not refused.
 //
 // Roll: the robot may turn the tool about its axis only by 180 deg by default (robot.roll_step_deg):
 // the galvo line, and the h x w field of step mode, are symmetric under a half turn but not under any
@@ -30,7 +34,7 @@ struct RobotSetup {
   Eigen::Isometry3d flange_to_tcp = Eigen::Isometry3d::Identity();   ///< the TCP (focal point) in tool0
   ReachParams reach;
   int regions = 0;       ///< robot.regions: 0 = the smallest count that works, else exactly this
-  int max_regions = 8;   ///< robot.max_regions
+  int max_regions = 16;  ///< robot.max_regions
 };
 
 struct RegionsResult {
@@ -38,8 +42,12 @@ struct RegionsResult {
   std::vector<double> turn_rad;        ///< per region
   Plan plan;                           ///< planned with these regions
   std::vector<TargetReach> reach;      ///< per target of plan.path
-  double reachable_fraction = 0, min_j5_deg = 0, min_limit_margin_deg = 0, max_step_deg = 0;
-  int jumps = 0;
+  double reachable_fraction = 0, min_j5_deg = 0, min_limit_margin_deg = 0;
+  double max_step_deg = 0;            ///< largest joint step of any move inside a region (jumps included)
+  double max_step_laser_on_deg = 0;   ///< the same over laser-on moves
+  double max_step_laser_off_deg = 0;  ///< the same over laser-off moves
+  int jumps = 0;                      ///< moves above robot.max_joint_step_deg, laser on or off
+  int laser_on_jumps = 0;             ///< those on laser-on moves
   std::vector<std::string> notes;
   /// The robot-base TCP pose of target i (its region's turn applied).
   Eigen::Isometry3d tcp_in_base(std::size_t i) const;
