@@ -1,6 +1,7 @@
 #include "cleanpath/job/pipeline.hpp"
 
 #include <chrono>
+#include <cmath>
 
 #include "cleanpath/align/align.hpp"
 #include "cleanpath/core/error.hpp"
@@ -79,7 +80,29 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   std::vector<TargetRobotCheck> rc;
   if (r.robot) {
     const RobotModel& model = robot_model(r.robot_setup.model);
-    for (const TargetReach& t : r.robot->reach) rc.push_back({t.reachable, !t.reachable || within_limits(model, t.joints)});
+    const auto& ts = r.plan.path.targets;
+    // The joint step of each move, measured here from the joints the program will run (not taken
+    // from the solver's bookkeeping): from the previous reachable target of the same region (each
+    // region is its own routine, the part is turned in between).
+    const TargetReach* prev = nullptr;
+    int prev_region = -1;
+    for (std::size_t i = 0; i < r.robot->reach.size(); ++i) {
+      const TargetReach& t = r.robot->reach[i];
+      TargetRobotCheck c{t.reachable, !t.reachable || within_limits(model, t.joints)};
+      c.laser_on = i < ts.size() && ts[i].laser;
+      const int region = i < ts.size() ? ts[i].region : 0;
+      if (t.reachable) {
+        if (prev && region == prev_region) {
+          for (int j = 0; j < 6; ++j) {
+            const double d = std::abs(t.joints[j] - prev->joints[j]) * 180 / 3.14159265358979323846;
+            if (d > c.step_deg) c.step_deg = d, c.step_joint = j;
+          }
+        }
+        prev = &t;
+        prev_region = region;
+      }
+      rc.push_back(c);
+    }
   }
   r.safety = check_plan(r.part, *r.index, r.plan.path, r.coverage.target_standoff_mm, r.coverage.target_incidence_deg, rc,
                         r.part_to_robot, safety_params(job));
@@ -121,6 +144,7 @@ SafetyParams safety_params(const JobConfig& job) {
   p.head_radius_mm = job.tool.head_radius_mm;
   p.head_length_mm = job.tool.head_length_mm;
   p.clearance_mm = job.safety.clearance_mm;
+  p.max_joint_step_deg = job.robot.max_joint_step_deg;
   if (job.safety.workspace) {
     const auto& w = *job.safety.workspace;
     p.workspace = WorkspaceBox{Eigen::Vector3d(w[0], w[1], w[2]), Eigen::Vector3d(w[3], w[4], w[5])};

@@ -52,6 +52,12 @@ SafetyReport check_plan(const PointCloud& cloud, const NeighbourIndex& index, co
         if (!robot[i].reachable) v.push_back({i, "reach", "no inverse kinematics solution"});
         else if (!robot[i].within_limits) v.push_back({i, "limits", "outside the joint limits"});
       }
+      // ---- joint_step (issue 14): no joint jump under the laser ----
+      // A step that is not a number cannot be shown to be within the limit: refused too.
+      if (i < robot.size() && (robot[i].laser_on || t.laser) && !(robot[i].step_deg <= p.max_joint_step_deg))
+        v.push_back({i, "joint_step", fmt::format("J{} steps {:.1f} deg on a laser-on move (limit {} deg)",
+                                                  robot[i].step_joint + 1, robot[i].step_deg, p.max_joint_step_deg)});
+      // ---- end joint_step ----
       if (t.kind == TargetKind::clean) {
         const double s = i < standoff.size() ? standoff[i] : NAN;
         // NaN: over a scan gap, unmeasured (reported by the coverage stage), not judged here.

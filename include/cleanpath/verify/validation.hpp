@@ -13,7 +13,11 @@
 //    stage counts those targets as unmeasured and plan.json reports them);
 //  - clearance: no scan point closer than clearance_mm to the tool point or to the laser head's body,
 //    a cylinder of head_radius_mm from the tool point back along the tool axis for head_length_mm;
-//  - workspace: tool point and focal point inside the box (robot frame), when given.
+//  - workspace: tool point and focal point inside the box (robot frame), when given;
+//  - joint_step: no laser-on move (the move ENDING at a target with laser on, plan/path.hpp) steps
+//    any joint by more than max_joint_step_deg (issue 14: a wrist flip under the laser turns the
+//    tool on one spot of the part); a larger step on a laser-off move is a reorientation with the
+//    laser off, allowed (reported by the robot stage).
 #include <Eigen/Geometry>
 #include <optional>
 #include <string>
@@ -36,17 +40,21 @@ struct SafetyParams {
   double head_length_mm = 250;      ///< tool.head_length_mm
   double clearance_mm = 20;         ///< safety.clearance_mm
   std::optional<WorkspaceBox> workspace;  ///< safety.workspace
+  double max_joint_step_deg = 30;   ///< robot.max_joint_step_deg: largest joint step of a laser-on move
 };
 
 /// Per target, what the robot stage found (absent: not evaluated).
 struct TargetRobotCheck {
   bool reachable = true;
   bool within_limits = true;
+  double step_deg = 0;   ///< largest joint change (deg) of the move ending here (0: first target of a routine)
+  int step_joint = -1;   ///< that joint, 0..5 (-1: none)
+  bool laser_on = false; ///< that move is laser-on (the move is judged laser-on when this or Target::laser says so)
 };
 
 struct Violation {
   std::size_t target = 0;
-  std::string check;   ///< finite | reach | limits | standoff | incidence | clearance | workspace
+  std::string check;   ///< finite | reach | limits | joint_step | standoff | incidence | clearance | workspace
   std::string detail;  ///< one line with the numbers
 };
 
