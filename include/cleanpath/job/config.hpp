@@ -32,7 +32,7 @@ struct RobotConfig {
   double max_joint_step_deg = 30;
   double roll_step_deg = 180;
   int regions = 0;      ///< 0 = as few as reach allows
-  int max_regions = 8;
+  int max_regions = 16;  ///< robot.max_regions (16: the 30 deg head near the apex of a full scan needs 9, issue 14)
   bool turntable = false;
 };
 /// tool.* beyond tool.focal_mm (which lives in PlanParams).
