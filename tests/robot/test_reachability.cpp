@@ -162,8 +162,94 @@ TEST(Reachability, StepLimitForcesAJumpWhenNothingElseWorks) {
   const ReachResult res = solve_path(robot, kTool, {a[0], b[0]}, p);
   EXPECT_EQ(res.reachable_fraction, 1.0);
   EXPECT_EQ(res.jumps, 1);
+  EXPECT_EQ(res.laser_on_jumps, 1);  // no laser flags: every move counts as laser-on
   EXPECT_TRUE(res.targets[1].jump_before);
-  EXPECT_EQ(res.max_step_deg, 0.0);  // jumps are not continuity steps
+  // The largest step counts the jump: it is the measured one, above the limit.
+  double step = 0;
+  for (int j = 0; j < 6; ++j) step = std::max(step, std::abs(res.targets[1].joints[j] - res.targets[0].joints[j]) / kDeg);
+  EXPECT_GT(step, p.max_joint_step_deg);
+  EXPECT_NEAR(res.max_step_deg, step, 1e-9);
+  EXPECT_NEAR(res.targets[1].step_deg, step, 1e-9);
+  EXPECT_NEAR(res.max_step_laser_on_deg, step, 1e-9);
+  EXPECT_EQ(res.max_step_laser_off_deg, 0.0);
+}
+
+// A tool turning on the spot about its own beam, 10 deg per target, 900 deg in all (roll freedom
+// off): with a straight head that is J6 alone, and J6's 720 deg of travel (+-360) cannot take it,
+// so one J6 unwinding (a jump of 360 +- 10 deg) is forced somewhere. Where is a free choice for any
+// move between the 18th and the 72nd; the programme must put it on the one laser-off move.
+struct SpinCase {
+  std::vector<Eigen::Isometry3d> targets;
+  ReachParams params;
+};
+SpinCase spin_on_the_spot() {
+  SpinCase c;
+  const auto& robot = robot_model("IRB6700-200/2.60");
+  const Eigen::Isometry3d start = forward(robot, joints_from_deg({0, 20, 10, 0, 60, 0})) * kTool;
+  for (int k = 0; k <= 90; ++k) c.targets.push_back(start * Eigen::AngleAxisd(10.0 * k * kDeg, Eigen::Vector3d::UnitZ()));
+  c.params.roll_range_deg = 0;
+  return c;
+}
+
+TEST(Reachability, ForcedJumpGoesOnTheLaserOffMove) {
+  const auto& robot = robot_model("IRB6700-200/2.60");
+  const SpinCase c = spin_on_the_spot();
+  const std::size_t n = c.targets.size();
+  for (const std::size_t off : {std::size_t{30}, std::size_t{60}}) {
+    SCOPED_TRACE(off);
+    std::vector<bool> laser(n, true);
+    laser[0] = false;    // the approach
+    laser[off] = false;  // one laser-off move in the middle (a layer transition)
+    const ReachResult res = solve_path(robot, kTool, c.targets, c.params, laser);
+    ASSERT_EQ(res.reachable_fraction, 1.0) << res.note;
+    expect_solution_valid(robot, c.targets, res, c.params);
+    EXPECT_EQ(res.jumps, 1) << res.note;
+    EXPECT_EQ(res.laser_on_jumps, 0) << res.note;
+    for (std::size_t i = 1; i < n; ++i) {
+      double step = 0;
+      for (int j = 0; j < 6; ++j) step = std::max(step, std::abs(res.targets[i].joints[j] - res.targets[i - 1].joints[j]) / kDeg);
+      EXPECT_NEAR(res.targets[i].step_deg, step, 1e-9) << i;
+      EXPECT_EQ(res.targets[i].laser_on, bool(laser[i])) << i;
+      if (i == off) {
+        EXPECT_TRUE(res.targets[i].jump_before);
+        EXPECT_EQ(res.targets[i].step_joint, 5);  // J6 unwinds
+        EXPECT_NEAR(step, 360.0, 10.0 + 1e-6);
+      } else {
+        EXPECT_FALSE(res.targets[i].jump_before) << i;
+        EXPECT_LE(step, c.params.max_joint_step_deg) << i;  // every laser-on move within the limit
+      }
+    }
+    EXPECT_GT(res.max_step_deg, 349.0);
+    EXPECT_LE(res.max_step_laser_on_deg, c.params.max_joint_step_deg);
+    EXPECT_EQ(res.max_step_laser_off_deg, res.max_step_deg);
+    EXPECT_NE(res.note.find("laser-off"), std::string::npos) << res.note;
+  }
+  // Negative control: without flags (every move laser-on) the same jump is laser-on.
+  const ReachResult all_on = solve_path(robot, kTool, c.targets, c.params);
+  EXPECT_EQ(all_on.jumps, 1);
+  EXPECT_EQ(all_on.laser_on_jumps, 1);
+  EXPECT_GT(all_on.max_step_laser_on_deg, c.params.max_joint_step_deg);
+}
+
+// A laser-off move outside the window where the unwinding fits (the 5th): a laser-on jump cannot
+// be avoided by it, and two laser-off jumps would not help either (the second window is the same),
+// so the programme still takes one jump and reports it as laser-on.
+TEST(Reachability, UnavoidableLaserOnJumpIsReportedAsSuch) {
+  const auto& robot = robot_model("IRB6700-200/2.60");
+  const SpinCase c = spin_on_the_spot();
+  std::vector<bool> laser(c.targets.size(), true);
+  laser[5] = false;
+  const ReachResult res = solve_path(robot, kTool, c.targets, c.params, laser);
+  ASSERT_EQ(res.reachable_fraction, 1.0) << res.note;
+  EXPECT_EQ(res.laser_on_jumps, 1) << res.note;
+  EXPECT_GT(res.max_step_laser_on_deg, c.params.max_joint_step_deg);
+  EXPECT_NE(res.note.find("1 on laser-on moves"), std::string::npos) << res.note;
+}
+
+TEST(Reachability, LaserFlagsOfTheWrongSizeAreAnError) {
+  const auto& robot = robot_model("IRB6700-200/2.60");
+  const SpinCase c = spin_on_the_spot();
+  EXPECT_THROW(solve_path(robot, kTool, c.targets, c.params, std::vector<bool>(3, true)), Error);
 }
 
 TEST(Reachability, RollSamplesIncludeZeroAndCountAFullTurnOnce) {
