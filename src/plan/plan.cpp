@@ -56,13 +56,16 @@ struct Station {
 };
 
 /// Stations between consecutive ones (plan.hpp, "Stations"), on the measured surface.
-/// The measured surface at q (the probe), or over a scan gap the surface model's (when there is one).
+/// The surface at q: the part's surface model when there is one (plan/surface_model.hpp: smooth, the
+/// surface the verifier judges against), else the measured surface (the probe; nothing in a scan gap).
 std::optional<Station> surface_station(const Eigen::Vector3d& q, const SurfaceProbe& probe, const SurfaceModel* model) {
+  if (model) {
+    const SurfaceModel::Projection mp = model->project(q);
+    return Station{mp.point, mp.normal, -1};
+  }
   const SurfaceProbe::Result pr = probe.probe(q);
   if (!pr.in_gap) return Station{pr.point, pr.normal, -1};
-  if (!model) return std::nullopt;
-  const SurfaceModel::Projection mp = model->project(q);
-  return Station{mp.point, mp.normal, -1};
+  return std::nullopt;
 }
 
 std::vector<Station> densify(const std::vector<Station>& st, bool closed, double spacing, const SurfaceProbe& probe,
@@ -227,6 +230,20 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
   if (points.empty()) fail("no slice has a cleaning point: nothing to plan");
   Plan plan;
   plan.points = std::move(points);
+  // With the part's surface model, every pose sits on it: the cleaning points too (the probe's
+  // quadric of ~60 noisy points tilts a normal by a few tenths of a degree, which the focal distance
+  // turns into millimetres between stations: 2.2 mm inside the part near an ogive's tip, measured).
+  if (params.model) {
+    for (CleaningPoint& cp : plan.points) {
+      const SurfaceModel::Projection mp = params.model->project(cp.point);
+      cp.point = mp.point;
+      cp.normal = mp.normal;
+      cp.correction_mm = (cp.point - cp.centroid).dot(cp.normal);
+      double az = std::atan2(cp.point.y(), cp.point.x());
+      if (az < 0) az += kTwoPi;
+      cp.azimuth = az;
+    }
+  }
   plan.rates = process_rates(params.process);
   plan.notes = plan.rates.notes;
   const bool step_mode = params.process.mode == CleaningMode::step;

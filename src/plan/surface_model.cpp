@@ -183,7 +183,11 @@ SurfaceModel::SurfaceModel(const PointCloud& cloud, const NeighbourIndex& index,
   t_data_hi_ = t_hi_;
   {
     const double rho_hi = (f(t_hi_) - t_hi_) / kSqrt2;
-    if (rho_hi > 2 * spacing_) {
+    double rho_max = 0;
+    for (double t = t_lo_; t <= t_hi_; t += h_) rho_max = std::max(rho_max, (f(t) - t) / kSqrt2);
+    // Only a small cap (an apex): a scan that ends at a wide section (a cylinder, a part cut off
+    // there) is open, and closing it would invent a lid.
+    if (rho_hi > 2 * spacing_ && rho_hi < 0.35 * rho_max) {
       slope_hi_ = std::min(df(t_hi_), 0.5);
       t_hi_ += rho_hi * kSqrt2 / (1 - slope_hi_);
     }

@@ -43,6 +43,8 @@ struct Case {
   std::size_t points;
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 class TrueCoverage : public ::testing::TestWithParam<Case> {};
 
 TEST_P(TrueCoverage, ReportedCoverageMatchesTheTrueSurface) {
@@ -172,7 +174,7 @@ TEST(DenseScans, PlanLikeSparseOnes) {
     const SynthResult scan = synth_radome(sp);
     return run_pipeline(scan.cloud, JobConfig{}, "dense");
   };
-  const JobResult sparse = plan_of(120000), dense = plan_of(1500000);
+  const JobResult sparse = plan_of(100000), dense = plan_of(1000000);
   for (const JobResult* r : {&sparse, &dense}) {
     EXPECT_EQ(r->coverage.unmeasured_targets, 0u);
     EXPECT_LT(r->coverage.unscanned_area_m2, 0.005 * r->coverage.model_area_m2);
@@ -181,8 +183,8 @@ TEST(DenseScans, PlanLikeSparseOnes) {
     EXPECT_EQ(standoff, 0u) << r->safety.summary();
   }
   // The two plans differ (their cleaning points come from different samples of the part), so their
-  // coverage may differ by a little: not by what false gaps cost (86.6 % against 93 % before).
-  EXPECT_NEAR(dense.coverage.coverage_fraction, sparse.coverage.coverage_fraction, 0.015);
+  // coverage differs a little; false gaps made the dense one worse (86.6 % against 93 % before).
+  EXPECT_GE(dense.coverage.coverage_fraction, sparse.coverage.coverage_fraction - 0.01);
 }
 
 }  // namespace

@@ -30,7 +30,9 @@
 // 4 deg between two (tight rings near the apex): the point interpolated in cylindrical
 // coordinates (azimuth, radius, height), moved onto the MEASURED surface with its measured normal
 // (plan/cleaning_points.hpp SurfaceProbe). The curve passes through every station; stations are not
-// cleaning points (slice -1). Region border stations are probed the same way.
+// cleaning points (slice -1). Region border stations are probed the same way. With the part's
+// surface model (PlanParams::model, plan/surface_model.hpp) the cleaning points and every station
+// are put on the model instead, with its normal: the surface the verifier judges the plan against.
 //
 // Sampling: each curve span between consecutive cleaning points becomes targets with chord deviation
 // <= chord_tol_mm and spacing <= max_step_mm (plan/bspline.hpp); the cleaning points themselves are

@@ -25,7 +25,8 @@
 // unscanned areas are not measured. The threshold scales with the scan's own spacing, so a dense scan
 // reports no gaps its sparse version does not.
 //
-// Where the scan stops short of the axis at the top (an apex cap no scanner station sees), the profile
+// Where the scan stops short of the axis at the top (an apex cap no scanner station sees: its radius
+// under 35 % of the part's largest), the profile
 // continues along its end tangent to the axis: the model closes the part, and that cap is counted
 // as unscanned area (an extrapolation: it is never measured).
 // Limits: the part must be a radome-like shell in the part frame (align/frame.hpp): its meridian
