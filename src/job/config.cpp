@@ -245,7 +245,7 @@ const std::vector<KeyDef>& keys() {
        [](const JobConfig& j) { return unscanned_name(j.plan.unscanned); }},
       {"plan.bridge_gap_mm", "scan holes up to this size are bridged by the surface model and cleaned; larger unscanned "
                              "areas follow plan.unscanned (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.bridge_gap_mm = positive(n, c); },
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.bridge_gap_mm = non_negative(n, c); },
        [](const JobConfig& j) { return num(j.plan.bridge_gap_mm); }},
       // ---- tool ----
       {"tool.focal_mm", "focal distance L from the laser head to the surface (paper eq. 18, mm)",

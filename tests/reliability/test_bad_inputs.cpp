@@ -139,6 +139,8 @@ const std::vector<Case> kTable = {
     {"job_theta_90.yaml", {"job", "-c", "{in}"}, "must be in [0, 90) degrees, got 90"},
     {"job_nan.yaml", {"job", "-c", "{in}"}, "finite"},
     {"job_bad_enum.yaml", {"job", "-c", "{in}"}, "'spiral' is not one of"},
+    {"job_unscanned_bad.yaml", {"job", "-c", "{in}"}, "'extrapolate' is not one of"},
+    {"job_bridge_gap_negative.yaml", {"job", "-c", "{in}"}, "plan.bridge_gap_mm"},
     {"job_not_yaml.yaml", {"job", "-c", "{in}"}, "not valid YAML"},
     {"job_not_a_map.yaml", {"job", "-c", "{in}"}, "must be a map"},
     {"job_map_as_key.yaml", {"job", "-c", "{in}"}, "a key under 'tool' is a map, not a name"},

@@ -1,0 +1,2 @@
+plan:
+  bridge_gap_mm: -5
