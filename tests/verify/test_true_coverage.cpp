@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
 
 #include "cleanpath/cloud/synth.hpp"
 #include "cleanpath/job/pipeline.hpp"
@@ -15,7 +14,6 @@
 namespace cleanpath {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 
 /// Area-uniform samples of the TRUE surface (the simulator's sample_shape) in the part frame of a
 /// plan (through the true pose and the found alignment), with the true normals and their areas.
