@@ -141,11 +141,23 @@ namespace fs = std::filesystem;
 struct Cell {
   test::TempDir t;
   fs::path scan, calib;
+  // The demo's sample cell without running the demo (a whole plan, ~35 s under ASan): its scan
+  // (the 1200 x 900 ogive, 4 stations, 0.3 mm noise, 1 % outliers, 2 holes) in the shape frame, and
+  // the cell's part-to-robot transform as the calibration (the demo's is this one plus 0.04 mm).
   Cell() {
-    const auto r = test::run_cli({"-q", "demo", "-o", (t / "demo").string(), "--points", "60000", "--no-timestamp"});
-    EXPECT_EQ(r.exit_code, 0) << r.err;
+    fs::create_directories(t / "demo");
     scan = t / "demo/scan.ply";
+    const auto r = test::run_cli({"-q", "synth", "radome", "-o", scan.string(), "--points", "60000", "--views", "4",
+                                  "--noise", "0.3", "--outliers", "0.01", "--holes", "2", "--pose", "identity"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
     calib = t / "demo/calib.yaml";
+    test::write_bytes(calib,
+                      "scan_to_robot:\n"
+                      "  - [-0.999999, 0.00101104, 0.000331104, 2200]\n"
+                      "  - [-0.00101122, -1, 0.000034034, -0.0950298]\n"
+                      "  - [0.000331193, 0.000033379, 1, 25.4204]\n"
+                      "  - [0, 0, 0, 1]\n"
+                      "rms_mm: 0.04\n");
   }
   /// `plan SCAN -o OUT` in the sample cell with extra arguments.
   test::CliResult plan(const fs::path& scan_file, const fs::path& out, std::vector<std::string> extra = {}) const {
