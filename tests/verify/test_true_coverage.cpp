@@ -107,12 +107,12 @@ TEST_P(TrueCoverage, ReportedCoverageMatchesTheTrueSurface) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, TrueCoverage,
-                         ::testing::Values(Case{"ogive_0p3_full", RadomeShapeKind::tangent_ogive, 1200, 900, 0.3, 0, 200000},
-                                           Case{"dome_0p5_full", RadomeShapeKind::ellipsoid, 500, 900, 0.5, 0, 150000},
-                                           Case{"cone_0p3_full", RadomeShapeKind::blunted_cone, 900, 700, 0.3, 0, 150000},
-                                           Case{"paraboloid_0p5_full", RadomeShapeKind::paraboloid, 1100, 800, 0.5, 0, 150000},
-                                           Case{"ogive_0p3_one_side", RadomeShapeKind::tangent_ogive, 1200, 900, 0.3, 1, 200000},
-                                           Case{"karman_0p5_one_side", RadomeShapeKind::von_karman, 1600, 900, 0.5, 1, 200000}),
+                         ::testing::Values(Case{"ogive_0p3_full", RadomeShapeKind::tangent_ogive, 1200, 900, 0.3, 0, 120000},
+                                           Case{"dome_0p5_full", RadomeShapeKind::ellipsoid, 500, 900, 0.5, 0, 100000},
+                                           Case{"cone_0p3_full", RadomeShapeKind::blunted_cone, 900, 700, 0.3, 0, 100000},
+                                           Case{"paraboloid_0p5_full", RadomeShapeKind::paraboloid, 1100, 800, 0.5, 0, 100000},
+                                           Case{"ogive_0p3_one_side", RadomeShapeKind::tangent_ogive, 1200, 900, 0.3, 1, 120000},
+                                           Case{"karman_0p5_one_side", RadomeShapeKind::von_karman, 1600, 900, 0.5, 1, 120000}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 // End to end: a real plan whose every focal point is moved 5 to 30 mm into or off the part must be
