@@ -241,7 +241,6 @@ CoverageParams coverage_params(const JobConfig& job) {
   cp.focal_depth_mm = pp.process.laser.focal_depth_mm;
   cp.max_incidence_rad = pp.process.laser.max_incidence_rad;
   cp.focal_mm = pp.focal_mm;
-  cp.normal_k = pp.points.normal_k;
   return cp;
 }
 

@@ -8,8 +8,6 @@
 #include <numbers>
 
 #include "cleanpath/core/error.hpp"
-#include "cleanpath/plan/cleaning_points.hpp"
-#include "cleanpath/plan/normals.hpp"
 
 namespace cleanpath {
 namespace {
@@ -21,21 +19,7 @@ struct Footprint {
   int pass = 0;
 };
 
-
 }  // namespace
-
-std::vector<Eigen::Vector3f> cloud_normals(const PointCloud& cloud, const NeighbourIndex& index, std::size_t k) {
-  std::vector<Eigen::Vector3f> n(cloud.size());
-  const double axial = axial_radius(cloud);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), 4096), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      const Eigen::Vector3d p = cloud.positions[i].cast<double>();
-      const LocalPlane lp = fit_local_plane(index, cloud, p, k);
-      n[i] = orient_outward(p, lp.normal, axial).cast<float>();
-    }
-  });
-  return n;
-}
 
 std::vector<std::uint16_t> footprint_counts(const PointCloud& samples, const NeighbourIndex& index, const Path& path,
                                             const CoverageParams& prm, std::vector<float>* depth) {
@@ -210,7 +194,7 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const SurfaceModel& mo
       res.target_standoff_mm[i] = pr.signed_distance;  // + : focal point outside the surface
       res.target_incidence_deg[i] =
           std::acos(std::clamp(-t.tool_axis().normalized().dot(pr.normal), -1.0, 1.0)) * 180 / std::numbers::pi;
-      res.target_measured[i] = pr.within && model.measured(pr.point) ? 1 : 0;
+      res.target_measured[i] = model.measured(pr) ? 1 : 0;
     }
   });
   for (std::size_t i = 0; i < ts.size(); ++i)

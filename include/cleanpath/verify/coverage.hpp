@@ -44,7 +44,6 @@ struct CoverageParams {
   double focal_depth_mm = 2;   ///< laser.focal_depth_mm
   double max_incidence_rad = 10 * 3.14159265358979323846 / 180;  ///< laser.max_incidence_deg
   double focal_mm = 300;       ///< L
-  std::size_t normal_k = 30;
 };
 
 struct ErrorStats {
@@ -68,9 +67,6 @@ struct CoverageResult {
   std::vector<double> target_incidence_deg;  ///< per target (NaN for non-clean targets)
   std::vector<std::uint8_t> target_measured;  ///< per target: the surface under its focal point was scanned
 };
-
-/// Point normals of the whole cloud (eq. 16 per point, oriented outward as plan/normals.hpp).
-std::vector<Eigen::Vector3f> cloud_normals(const PointCloud& part_cloud, const NeighbourIndex& index, std::size_t k);
 
 /// Footprint counts (file comment) of `path` on surface samples: `samples` holds their positions and
 /// unit outward normals, `sample_index` is over it. depth (optional): per sample, the depth from the
