@@ -152,7 +152,7 @@ int run_demo(const DemoArgs& a) {
     double meas = 0, cov = 0;
     for (std::size_t i = 0; i < ts.positions.size(); ++i) {
       const SurfaceModel::Projection pr = r.model->project(tc.positions[i].cast<double>());
-      if (!(pr.within && r.model->measured(pr.point))) continue;
+      if (!r.model->measured(pr)) continue;
       meas += ts.area_mm2[i];
       if (cnt[i]) cov += ts.area_mm2[i];
     }

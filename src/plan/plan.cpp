@@ -504,7 +504,7 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
     for (Target& t : plan.path.targets) {
       if (t.kind != TargetKind::clean || !(t.laser || t.dwell_s > 0)) continue;
       const SurfaceModel::Projection mp = params.model->project(t.focus);
-      if (mp.within && params.model->measured(mp.point)) continue;
+      if (params.model->measured(mp)) continue;
       t.laser = false;
       t.dwell_s = 0;
       ++plan.unscanned_off_targets;

@@ -88,6 +88,18 @@ double robust_sigma(std::vector<double> r) {
   return 1.4826 * *mid;
 }
 
+/// One deviation row (cells evenly round the axis, centred at (c + 1/2) 2 pi / m) at azimuth theta:
+/// linear between the two nearest cell centres, wrapping round.
+double ring_value(const std::vector<double>& d, double theta) {
+  const int m = static_cast<int>(d.size());
+  if (m == 1) return d[0];
+  const double x = theta / kTwoPi * m - 0.5;
+  const double fl = std::floor(x);
+  const double b = x - fl;
+  const int i0 = ((static_cast<int>(fl) % m) + m) % m, i1 = (i0 + 1) % m;
+  return (1 - b) * d[static_cast<std::size_t>(i0)] + b * d[static_cast<std::size_t>(i1)];
+}
+
 double median(std::vector<double>& v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
@@ -223,15 +235,6 @@ SurfaceModel::SurfaceModel(const PointCloud& cloud, const NeighbourIndex& index,
       if (row[c].size() >= 3) d[c] = median(row[c]), k[c] = 1;
   }
   // Unknown cells: harmonic interpolation (Gauss-Seidel, fixed order: deterministic).
-  auto row_value = [&](int j, double theta) {
-    const auto& d = dev_[static_cast<std::size_t>(j)];
-    const double x = theta / kTwoPi * static_cast<double>(d.size()) - 0.5;
-    const double fl = std::floor(x);
-    const double b = x - fl;
-    const int m = static_cast<int>(d.size());
-    const int i0 = ((static_cast<int>(fl) % m) + m) % m, i1 = (i0 + 1) % m;
-    return (1 - b) * d[static_cast<std::size_t>(i0)] + b * d[static_cast<std::size_t>(i1)];
-  };
   for (int sweep = 0; sweep < 3000; ++sweep) {
     double change = 0;
     for (int j = 0; j < rows; ++j) {
@@ -243,8 +246,8 @@ SurfaceModel::SurfaceModel(const PointCloud& cloud, const NeighbourIndex& index,
         double s = 0;
         int cnt = 0;
         if (m > 1) s += d[static_cast<std::size_t>((c + m - 1) % m)] + d[static_cast<std::size_t>((c + 1) % m)], cnt += 2;
-        if (j > 0) s += row_value(j - 1, theta), ++cnt;
-        if (j + 1 < rows) s += row_value(j + 1, theta), ++cnt;
+        if (j > 0) s += ring_value(dev_[static_cast<std::size_t>(j - 1)], theta), ++cnt;
+        if (j + 1 < rows) s += ring_value(dev_[static_cast<std::size_t>(j + 1)], theta), ++cnt;
         if (cnt == 0) continue;
         const double v = s / cnt;
         change = std::max(change, std::fabs(v - d[static_cast<std::size_t>(c)]));
@@ -289,21 +292,12 @@ double SurfaceModel::df(double t) const {
 
 double SurfaceModel::e(double theta, double t) const {
   const int rows = static_cast<int>(dev_.size());
-  auto row_value = [&](int j) {
-    const auto& d = dev_[static_cast<std::size_t>(j)];
-    const int m = static_cast<int>(d.size());
-    if (m == 1) return d[0];
-    const double x = theta / kTwoPi * m - 0.5;
-    const double fl = std::floor(x);
-    const double b = x - fl;
-    const int i0 = ((static_cast<int>(fl) % m) + m) % m, i1 = (i0 + 1) % m;
-    return (1 - b) * d[static_cast<std::size_t>(i0)] + b * d[static_cast<std::size_t>(i1)];
-  };
   const double y = std::clamp((t - t_lo_) / row_dt_ - 0.5, 0.0, static_cast<double>(rows - 1));
   const int j0 = std::min(static_cast<int>(y), rows - 1);
   const int j1 = std::min(j0 + 1, rows - 1);
   const double a = y - j0;
-  return (1 - a) * row_value(j0) + a * row_value(j1);
+  return (1 - a) * ring_value(dev_[static_cast<std::size_t>(j0)], theta) +
+         a * ring_value(dev_[static_cast<std::size_t>(j1)], theta);
 }
 
 Eigen::Vector3d SurfaceModel::point_at(double theta, double t) const {
@@ -394,6 +388,8 @@ SurfaceModel::Projection SurfaceModel::project(const Eigen::Vector3d& p) const {
   }
   return r;
 }
+
+bool SurfaceModel::measured(const Projection& pr) const { return pr.within && measured(pr.point); }
 
 bool SurfaceModel::measured(const Eigen::Vector3d& q) const {
   const auto nb = index_.knn(q, 1);

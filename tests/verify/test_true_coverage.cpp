@@ -72,7 +72,7 @@ TEST_P(TrueCoverage, ReportedCoverageMatchesTheTrueSurface) {
     all += ts.area[i];
     if (cnt[i]) cov_all += ts.area[i];
     const SurfaceModel::Projection pr = r.model->project(p);
-    if (!(pr.within && r.model->measured(pr.point))) continue;
+    if (!r.model->measured(pr)) continue;
     meas += ts.area[i];
     if (cnt[i]) cov += ts.area[i];
   }

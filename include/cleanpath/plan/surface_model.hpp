@@ -74,6 +74,9 @@ class SurfaceModel {
   Projection project(const Eigen::Vector3d& p) const;
   /// Whether the surface point `on_surface` (e.g. Projection::point) was measured by the scan.
   bool measured(const Eigen::Vector3d& on_surface) const;
+  /// Whether the surface under a projection was measured: its closest point inside the model's range
+  /// (not clamped to the rim or the top end) and measured there.
+  bool measured(const Projection& projection) const;
   /// p inside the solid of the part: below the model graph and above the base plane.
   bool inside(const Eigen::Vector3d& p) const;
 
