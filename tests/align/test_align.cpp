@@ -67,13 +67,7 @@ void check_synth(const Case& c, std::uint64_t seed) {
   sp.noise_mm = kNoise;
   sp.pose = "random";
   sp.seed = seed;
-  SynthResult r;
-  try {
-    r = synth_radome(sp);
-  } catch (const Error& e) {
-    if (std::string(e.what()).find("not built yet") != std::string::npos) GTEST_SKIP() << "synth not built yet";
-    throw;
-  }
+  const SynthResult r = synth_radome(sp);
   SCOPED_TRACE(fmt::format("{} L/D {} views {} seed {}", shape_name(c.kind), c.ld, c.views, seed));
   const Frame f = align(r.cloud);
   const Eigen::Vector3d axis = r.truth.pose.linear() * Eigen::Vector3d::UnitZ();
@@ -405,13 +399,7 @@ TEST(AlignReal, WokDomeAxisIsPlusZ) {
   CLEANPATH_REQUIRE_SHARED(path, "data/snp_wok/part_scan.ply");
   ReadOptions ro;
   ro.units = Units::m;
-  PointCloud c;
-  try {
-    c = read_cloud(path, ro);
-  } catch (const Error& e) {
-    if (std::string(e.what()).find("not built yet") != std::string::npos) GTEST_SKIP() << e.what();
-    throw;
-  }
+  const PointCloud c = read_cloud(path, ro);
   const Frame f = align(c);
   // A coarse (1 cm lattice) TSDF reconstruction of a near-spherical cap with a ragged rim: every
   // axis through the sphere's centre fits the surface about as well (1.0-1.3 mm RMS, the mesh
@@ -427,13 +415,7 @@ TEST(AlignReal, CurvedPanelIsNotRevolved) {
   CLEANPATH_REQUIRE_SHARED(path, "data/noether/raw_mesh.ply");
   ReadOptions ro;
   ro.units = Units::m;
-  PointCloud c;
-  try {
-    c = read_cloud(path, ro);
-  } catch (const Error& e) {
-    if (std::string(e.what()).find("not built yet") != std::string::npos) GTEST_SKIP() << e.what();
-    throw;
-  }
+  const PointCloud c = read_cloud(path, ro);
   const std::string msg = expect_error(c);
   EXPECT_NE(msg.find("not a surface of revolution"), std::string::npos) << msg;
   EXPECT_NO_THROW(align(c, parse_axis_spec("z")));

@@ -557,14 +557,7 @@ void check_real_mesh(const fs::path& path, double min_m2, double max_m2) {
   ReadOptions keep;
   keep.units = Units::m;
   keep.keep_mesh = true;
-  PointCloud mesh;
-  try {
-    mesh = read_cloud(path, keep);
-  } catch (const Error& e) {
-    if (std::string(e.what()).find("not built yet") != std::string::npos)
-      GTEST_SKIP() << "the PLY reader is not built yet: " << e.what();
-    throw;
-  }
+  const PointCloud mesh = read_cloud(path, keep);
   ASSERT_TRUE(mesh.is_mesh());
   const double area = mesh_area(mesh);  // mm²
   EXPECT_GT(area, min_m2 * 1e6);

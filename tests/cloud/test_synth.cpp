@@ -536,11 +536,6 @@ TEST(SynthTruth, MalformedFilesAreErrorsNamingTheFile) {
 
 // ---- CLI --------------------------------------------------------------------------------------
 
-namespace {
-// Skips when the output format's writer has not landed yet.
-bool writer_missing(const test::CliResult& r) { return r.exit_code != 0 && contains(r.err, "not built yet"); }
-}  // namespace
-
 TEST(SynthCli, WritesScanAndTruthIdenticallyForAnyThreadCount) {
   test::TempDir dir;
   const std::vector<std::string> args{"synth", "radome", "-o", (dir / "a.ply").string(), "--shape", "von-karman",
@@ -551,7 +546,6 @@ TEST(SynthCli, WritesScanAndTruthIdenticallyForAnyThreadCount) {
   two.insert(two.end(), args.begin(), args.end());
   two[5] = (dir / "b.ply").string();
   const auto r1 = test::run_cli(one);
-  if (writer_missing(r1)) GTEST_SKIP() << "PLY writer: " << r1.err;
   ASSERT_EQ(r1.exit_code, 0) << r1.err;
   const auto r2 = test::run_cli(two);
   ASSERT_EQ(r2.exit_code, 0) << r2.err;

@@ -146,7 +146,6 @@ TEST(SegmentCli, AlignsFirstWithoutAssumeAligned) {
   // A small cloud: alignment is the costly part in a Debug build.
   write_cloud(f.in, test::sample_radome({TestRadome::Kind::ellipsoid, 300, 500}, 6000, 0.2, 22));
   const auto r = test::run_cli({"segment", f.in.string(), f.out.string()});
-  if (r.exit_code != 0 && r.err.find("not built yet") != std::string::npos) GTEST_SKIP() << r.err;
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string json = test::read_bytes(f.out / "align.json");
   EXPECT_NE(json.find("\"method\""), std::string::npos) << json;
@@ -182,7 +181,6 @@ TEST(SegmentCli, RealDomeScan) {
   test::TempDir dir;
   const auto r = test::run_cli({"segment", wok.string(), (dir / "out").string(), "--units", "m",
                                 "--sample-points", "8000", "--set", "segment.min_points=20"});
-  if (r.exit_code != 0 && r.err.find("not built yet") != std::string::npos) GTEST_SKIP() << r.err;
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto lines = lines_of(test::read_bytes(dir / "out" / "slices.csv"));
   ASSERT_GT(lines.size(), 5u);
