@@ -61,6 +61,13 @@ int run_demo(const DemoArgs& a) {
     out(line + "\n");
     s += line + "\n";
   };
+  // A stage line with its run time: the time goes to the console, and into summary.txt only with
+  // timestamps on (--no-timestamp promises byte-identical reruns).
+  auto say_timed = [&](const std::string& line, double seconds) {
+    const std::string timed = fmt::format("{}  {:.2f} s", line, seconds);
+    out(timed + "\n");
+    s += (a.timestamp ? timed : line) + "\n";
+  };
 
   // 1. Scan (the scanner simulator stands in for a real scanner).
   auto t0 = std::chrono::steady_clock::now();
@@ -68,10 +75,11 @@ int run_demo(const DemoArgs& a) {
   const SynthResult scan = synth_radome(sp);
   write_cloud(dir / "scan.ply", scan.cloud);
   write_file_atomic(dir / "scan.truth.json", truth_to_json(scan.truth, sp));
-  say(fmt::format("{:<16}{:>9} points  ({} ogive {:.0f} x {:.0f} mm, {} stations, noise {} mm, "
-                  "{} outliers, {} holes)  {:.2f} s",
-                  "scan", scan.cloud.size(), "tangent", sp.shape.length_mm, sp.shape.diameter_mm, sp.views,
-                  sp.noise_mm, scan.truth.outlier_points, sp.holes, seconds_since(t0)));
+  say_timed(fmt::format("{:<16}{:>9} points  ({} ogive {:.0f} x {:.0f} mm, {} stations, noise {} mm, "
+                        "{} outliers, {} holes)",
+                        "scan", scan.cloud.size(), "tangent", sp.shape.length_mm, sp.shape.diameter_mm, sp.views,
+                        sp.noise_mm, scan.truth.outlier_points, sp.holes),
+            seconds_since(t0));
 
   // 2. Calibration (paper 2.3.1, eq. 12): the sample cell puts the part in front of the robot as in
   // the paper's experiment (its published matrix, orthonormalised, maps the part frame to the robot
@@ -113,10 +121,9 @@ int run_demo(const DemoArgs& a) {
   }
 
   // 3. The job: preprocess (2.1.2), align (2.1.3), segment (2.2), plan (2.3), robot, verify.
-  t0 = std::chrono::steady_clock::now();
   const JobResult r = run_pipeline(scan.cloud, run_job, "scan.ply");
   for (const auto& st : r.stages)
-    say(fmt::format("{:<16}{:>9} -> {:>9}  {:.2f} s", st.name, st.points_in, st.points_out, st.seconds));
+    say_timed(fmt::format("{:<16}{:>9} -> {:>9}", st.name, st.points_in, st.points_out), st.seconds);
 
   // Checked against the simulator's truth.
   const Eigen::Vector3d true_axis = scan.truth.pose.linear() * Eigen::Vector3d::UnitZ();

@@ -3,13 +3,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
 
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/cloud/synth.hpp"
 #include "support/test_support.hpp"
 
 using namespace cleanpath;
+namespace fs = std::filesystem;
 
 TEST(Demo, WritesEveryStageOutputAndFindsTheTrueAxis) {
   test::TempDir dir;
@@ -64,17 +69,34 @@ TEST(Demo, BadJobOverrideFailsCleanly) {
 }
 
 TEST(Demo, SameBytesWithOneAndTwoThreads) {
+  // --no-timestamp promises byte-identical reruns: every file of the folder (summary.txt too),
+  // whatever the thread count. The lists of files are compared first, so that a file missing from
+  // both runs cannot pass as "" == "".
   test::TempDir dir;
   for (const char* t : {"1", "2"})
     ASSERT_EQ(test::run_cli({"-q", "--threads", t, "demo", "-o", (dir / t).string(), "--points", "60000",
                              "--no-timestamp"})
                   .exit_code,
               0);
+  auto files = [&](const fs::path& root) {
+    std::vector<std::string> names;
+    for (const auto& e : fs::recursive_directory_iterator(root))
+      if (e.is_regular_file()) names.push_back(fs::relative(e.path(), root).generic_string());
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  const std::vector<std::string> one = files(dir / "1");
+  ASSERT_EQ(one, files(dir / "2"));
   for (const char* f : {"scan.ply", "filtered.ply", "align.json", "aligned.ply", "slices.ply", "slices.csv",
                         "unfolded.png", "trajectory.csv", "calib.yaml", "surface.ply", "report.html", "preview.png",
                         "rapid/cleanpath.mod", "krl/cleanpath.src", "krl/cleanpath.dat", "urscript/cleanpath.script",
-                        "csv/cleanpath.csv", "plan.json"})
-    EXPECT_EQ(test::read_bytes(dir / "1" / f), test::read_bytes(dir / "2" / f)) << f;
+                        "csv/cleanpath.csv", "plan.json", "summary.txt"})
+    EXPECT_NE(std::find(one.begin(), one.end(), f), one.end()) << f << " is missing";
+  for (const std::string& f : one) {
+    const std::string bytes = test::read_bytes(dir / "1" / f);
+    EXPECT_FALSE(bytes.empty() && f != ".cleanpath-outputs") << f << " is empty";
+    EXPECT_EQ(bytes, test::read_bytes(dir / "2" / f)) << f;
+  }
 }
 
 TEST(Demo, PlansCalibratesAndWritesControllerProgramsThatPassTheChecker) {
