@@ -7,6 +7,8 @@
 #include <iostream>
 #include <map>
 #include <new>
+#include <string>
+#include <vector>
 #include <unistd.h>
 
 #include "cleanpath/core/error.hpp"
@@ -79,6 +81,19 @@ JobConfig load_job(const JobCli& j) {
 }  // namespace cleanpath::cli
 
 namespace {
+/// The one error line: the message, with the warnings held back during the run folded in (a units
+/// warning explains many errors), every part printable() (no newline can split it).
+int print_error(const std::string& message) {
+  std::string line = "cleanpath: error: " + cleanpath::printable(message);
+  const std::vector<std::string> warnings = cleanpath::log::take_warnings();
+  for (std::size_t i = 0; i < warnings.size(); ++i)
+    line += (i == 0 ? " (after warning: " : "; ") + cleanpath::printable(warnings[i]);
+  if (!warnings.empty()) line += ")";
+  line += "\n";
+  std::fwrite(line.data(), 1, line.size(), stderr);
+  return cleanpath::cli::kExitError;
+}
+
 extern "C" void on_signal(int sig) {
   // An output set being swapped into place finishes first (microseconds) and raises it again.
   if (cleanpath::defer_termination_signal(sig)) return;
@@ -103,8 +118,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 1);
   app.fallthrough();
   GlobalOptions& g = globals();
-  app.add_option("--threads", g.threads, "Worker threads (0 = all cores); output is identical for any count")
-      ->check(CLI::NonNegativeNumber);
+  app.add_option("--threads", g.threads, "Worker threads (0 = all cores, at most 1024); output is identical for any count")
+      ->check(CLI::Range(0, 1024));
   app.add_option("--max-points", g.max_points,
                  "Refuse an input with more points than this (header counts are checked before reading)")
       ->check(CLI::PositiveNumber);
@@ -131,8 +146,7 @@ int main(int argc, char** argv) {
     if (std::none_of(specs.begin(), specs.end(), [&](const auto& c) { return c.name == arg; })) {
       std::string names;
       for (const auto& c : specs) names += (names.empty() ? "" : ", ") + c.name;
-      std::fprintf(stderr, "cleanpath: error: unknown command '%s' (commands: %s)\n", arg.c_str(), names.c_str());
-      return kExitError;
+      return print_error("unknown command '" + arg + "' (commands: " + names + ")");
     }
     break;
   }
@@ -146,25 +160,27 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "cleanpath: error: %s (see cleanpath --help)\n", e.what());
-    return kExitError;
+    return print_error(std::string(e.what()) + " (see cleanpath --help)");
   }
 
   log::set_level(g.quiet ? log::Level::quiet : g.verbose ? log::Level::verbose : log::Level::normal);
+  // Warnings wait for the end of the command: printed when it succeeds, folded into the error line
+  // when it fails (stderr then holds exactly one line).
+  log::defer_warnings(true);
   try {
     set_thread_count(g.threads);
     for (const auto& [sub, run] : runs)
-      if (sub->parsed()) return run();
+      if (sub->parsed()) {
+        const int code = run();
+        log::flush_warnings();
+        return code;
+      }
     return kExitError;
   } catch (const Error& e) {
-    std::fprintf(stderr, "cleanpath: error: %s\n", e.what());
-    return kExitError;
+    return print_error(e.what());
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "cleanpath: error: out of memory: the input is too large for this machine "
-                         "(see --max-points)\n");
-    return kExitError;
+    return print_error("out of memory: the input is too large for this machine (see --max-points)");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "cleanpath: error: internal error: %s\n", e.what());
-    return kExitError;
+    return print_error(std::string("internal error: ") + e.what());
   }
 }
