@@ -7,6 +7,7 @@
 
 #include "cleanpath/core/time.hpp"
 #include "cleanpath/job/verdict.hpp"
+#include "cleanpath/report/html.hpp"
 #include "cleanpath/robot/kinematics.hpp"
 
 namespace cleanpath {
@@ -46,7 +47,7 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
   const Plan& plan = r.plan;
   json j;
   j["format"] = "cleanpath-plan";
-  j["schema_version"] = 1;
+  j["schema_version"] = report::kPlanSchemaVersion;
   if (!o.version.empty()) j["cleanpath_version"] = o.version;
   if (o.timestamp) j["created"] = utc_timestamp();
   j["scan"] = {{"file", r.scan_name}, {"points", r.scan_points}};

@@ -247,6 +247,14 @@ ReportCloud subsample(const ReportCloud& cloud, std::size_t max_points) {
 
 void check_plan(const nlohmann::json& plan, const std::filesystem::path& file) {
   if (!plan.is_object()) fail(file, "plan is not a JSON object");
+  if (plan.contains("format") && plan["format"] != "cleanpath-plan")
+    fail(file, fmt::format("format {} is not \"cleanpath-plan\"", plan["format"].dump()), Location::at_key("format"));
+  if (plan.contains("schema_version") && plan["schema_version"] != kPlanSchemaVersion)
+    fail(file,
+         fmt::format("schema_version {} is not {}, the version this cleanpath reads (written by another version? "
+                     "plan the scan again)",
+                     plan["schema_version"].dump(), kPlanSchemaVersion),
+         Location::at_key("schema_version"));
   if (!plan.contains("targets") || !plan["targets"].is_array())
     fail(file, "no \"targets\" array", Location::at_key("targets"));
   const auto& T = plan["targets"];

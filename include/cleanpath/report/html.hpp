@@ -79,6 +79,10 @@ struct ReportOptions {
 /// `job` of the right JSON type when present. Throws Error naming `file` and the key otherwise.
 void check_plan(const nlohmann::json& plan, const std::filesystem::path& file = "plan.json");
 
+/// The plan.json schema this version writes (job/plan_json.cpp) and reads: check_plan refuses a
+/// plan of another `schema_version` or `format` (a newer schema may mean something else by a key).
+inline constexpr int kPlanSchemaVersion = 1;
+
 /// The report page (UTF-8 HTML text). Throws Error for a bad plan or cloud (check_plan, check).
 std::string report_html(const nlohmann::json& plan, const ReportCloud& cloud, const ReportOptions& options = {});
 /// Writes report_html() to `out` atomically.
