@@ -19,7 +19,10 @@ namespace cleanpath::cli {
 /// Exit codes: 0 success, 2 bad input/usage (one line on stderr), 3 plan failed the safety gate.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitError = 2;
-inline constexpr int kExitUnsafe = 3;
+inline constexpr int kExitUnsafe = 3;  ///< the safety gate failed: no robot program written
+/// The safety gate failed and --force wrote the programs anyway: not 0, so that a script cannot
+/// take a forced program for a passed one.
+inline constexpr int kExitForced = 4;
 
 struct GlobalOptions {
   int threads = 0;  ///< 0 = all cores
@@ -78,7 +81,8 @@ decltype(auto) naming_file(const std::string& file, F&& f) {
 #include "cleanpath/job/pipeline.hpp"
 namespace cleanpath::cli {
 /// plan.json, trajectory.csv, report and (safety gate permitting, or force) the robot programs into
-/// dir (cmd_plan.cpp). Returns 0, or kExitUnsafe when the gate failed without force.
+/// dir (cmd_plan.cpp). Returns 0, kExitUnsafe (3) when the gate failed without force, kExitForced (4)
+/// when it failed and force wrote the programs anyway.
 int write_plan_outputs(const JobResult& result, const JobConfig& job, const std::filesystem::path& dir, bool timestamp,
                        bool force);
 

@@ -202,17 +202,20 @@ void check_urscript(const Source& s, const CheckProgramParams&, Problems& out) {
 
 void check_csv(const Source& s, const CheckProgramParams& p, Problems& out) {
   check_trailing_newline(s, out);
-  if (s.lines.empty() || trim(s.lines[0]).empty()) {
-    out.push_back({s.name, 1, "no header line"});
+  // Leading `# ` comment lines (the mark of a program forced past the safety gate) come first.
+  std::size_t h = 0;
+  while (h < s.lines.size() && !s.lines[h].empty() && s.lines[h][0] == '#') ++h;
+  if (h >= s.lines.size() || trim(s.lines[h]).empty()) {
+    out.push_back({s.name, static_cast<int>(h + 1), "no header line"});
     return;
   }
-  const auto header = split_top(s.lines[0]);
+  const auto header = split_top(s.lines[h]);
   std::map<std::string, std::size_t> col;
   for (std::size_t i = 0; i < header.size(); ++i) col[std::string(header[i])] = i;
   for (const char* need : {"x", "y", "z", "qw", "qx", "qy", "qz"})
-    if (!col.count(need)) out.push_back({s.name, 1, fmt::format("header has no column '{}'", need)});
+    if (!col.count(need)) out.push_back({s.name, static_cast<int>(h + 1), fmt::format("header has no column '{}'", need)});
   static const std::set<std::string> kText = {"routine", "region", "kind", "name"};
-  for (std::size_t li = 1; li < s.lines.size(); ++li) {
+  for (std::size_t li = h + 1; li < s.lines.size(); ++li) {
     const int ln = static_cast<int>(li + 1);
     if (trim(s.lines[li]).empty()) {
       out.push_back({s.name, ln, "empty line"});

@@ -102,7 +102,6 @@ void validate(const Program& p, const std::string& dialect, std::size_t max_iden
   }
 }
 
-namespace {
 std::string to_ascii(const std::string& s) {
   std::string o;
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -121,7 +120,6 @@ std::string to_ascii(const std::string& s) {
   }
   return o;
 }
-}  // namespace
 
 std::vector<std::string> header_lines(const Program& p, bool ascii) {
   std::vector<std::string> out;

@@ -10,7 +10,8 @@ namespace cleanpath {
 PostFile write_csv(const Program& p) {
   using post_detail::fixed;
   post_detail::validate(p, "csv", 64);
-  std::string s = "x,y,z,qw,qx,qy,qz,speed,laser,fine,dwell,routine,turn_deg\n";
+  std::string s = p.warning.empty() ? "" : "# " + post_detail::to_ascii(p.warning) + "\n";
+  s += "x,y,z,qw,qx,qy,qz,speed,laser,fine,dwell,routine,turn_deg\n";
   for (const Routine& r : p.routines)
     for (const ProgramTarget& t : r.targets) {
       const Eigen::Quaterniond q = post_detail::rounded_unit(t.orientation, 9);

@@ -56,6 +56,7 @@ std::vector<PostFile> write_krl(const Program& p) {
   const std::string out = fmt::format("$OUT[{}]", p.laser_output);
   std::vector<std::string> dat{"&ACCESS RVP", "&REL 1", fmt::format("DEFDAT {}", p.name)};
   std::vector<std::string> src{"&ACCESS RVP", "&REL 1", fmt::format("DEF {}( )", p.name)};
+  if (!p.warning.empty()) dat.push_back("  ; " + post_detail::to_ascii(p.warning));
   for (const std::string& h : post_detail::header_lines(p, true)) src.push_back("  ; " + h);
   if (!p.robot_model.empty()) src.push_back("  ; robot: " + p.robot_model);
   src.push_back("  ; $WORLD is taken to be the robot base; BASE_DATA[1] is the work object, TOOL_DATA[1] the laser.");

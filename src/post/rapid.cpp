@@ -161,7 +161,10 @@ class Writer {
 
   std::vector<std::string> module_head(const std::string& name, bool with_header) const {
     std::vector<std::string> out{fmt::format("MODULE {}", name)};
-    if (!with_header) return out;
+    if (!with_header) {
+      if (!p_.warning.empty()) out.push_back("  ! " + post_detail::to_ascii(p_.warning));
+      return out;
+    }
     for (const std::string& h : post_detail::header_lines(p_, true)) out.push_back("  ! " + h);
     if (!p_.robot_model.empty()) out.push_back("  ! robot: " + p_.robot_model);
     return out;

@@ -272,11 +272,21 @@ TEST(PlanOutputs, ForcedViolationsAreNamedAsTheProgramNamesTheirTargets) {
   const Cell cell;
   const fs::path out = cell.t / "out";
   // A workspace that cuts the apex off (robot z up to 1150 mm): ~1100 of ~7000 targets outside it.
-  const auto r = cell.plan(cell.scan, out, {"--force", "--set", "output.formats=[rapid]", "--set",
-                                            "safety.workspace=[-10000, -10000, -10000, 10000, 10000, 1150]"});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto r = cell.plan(cell.scan, out, {"--force", "--set", "safety.workspace=[-10000, -10000, -10000, 10000, 10000, 1150]"});
+  // Exit 4, not 0: a script must not take a forced program for a passed one.
+  ASSERT_EQ(r.exit_code, 4) << r.err;
   const auto j = plan_json(out);
   EXPECT_EQ(j["verdict"], "forced");
+  // Every file of every dialect carries the mark (the RAPID secondary modules, KRL .dat and CSV too).
+  std::size_t program_files = 0;
+  for (const char* d : {"rapid", "krl", "urscript", "csv"})
+    for (const std::string& f : files_in(out / d)) {
+      ++program_files;
+      EXPECT_NE(test::read_bytes(out / d / f).find("WARNING: FORCED past a failed safety gate"), std::string::npos)
+          << d << "/" << f;
+    }
+  EXPECT_GE(program_files, 6u);  // rapid: main + modules, krl: .src + .dat, urscript, csv
+  EXPECT_EQ(test::run_cli({"check-program", (out / "csv" / "cleanpath.csv").string()}).exit_code, 0);
   const auto& v = j["safety"]["violations"];
   ASSERT_GT(v.size(), 10u);
   std::string mod;

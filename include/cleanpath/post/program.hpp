@@ -57,6 +57,11 @@ struct Program {
   std::string laser_signal = "doLaserOn";  ///< RAPID digital output that switches the laser
   int laser_output = 1;  ///< KRL $OUT[n] and URScript set_digital_out(n) index of the laser
   std::vector<std::string> header;  ///< comment lines: version, job, scan, date, metrics, warnings
+  /// A one-line mark that EVERY file of every dialect carries when non-empty (a program written
+  /// with --force past a failed safety gate): the RAPID main and secondary modules, KRL .src and
+  /// .dat, URScript, and a leading `# ` line in CSV (a CSV reader that does not skip comments
+  /// stops there, which is what a forced program deserves).
+  std::string warning;
   std::vector<Routine> routines;
 };
 
