@@ -125,6 +125,8 @@ int write_plan_outputs(const JobResult& r, const JobConfig& job, const std::file
     prog->zone_mm = job.output.zone_mm;
     prog->turntable = job.robot.turntable;
     prog->laser_signal = job.output.laser_signal;
+    if (verdict == Verdict::forced)
+      prog->warning = fmt::format("WARNING: FORCED past a failed safety gate ({}); see plan.json", r.safety.summary());
     check_target_names(r, *prog);
   }
   std::vector<std::pair<std::string, std::vector<PostFile>>> programs;
@@ -164,7 +166,7 @@ int write_plan_outputs(const JobResult& r, const JobConfig& job, const std::file
                                     : "no robot program written, none of an earlier run left in the folder (the report "
                                       "marks the failures; --force writes them anyway)\n";
     std::fputs(s.c_str(), stderr);  // even with -q: the user must know why there is no program
-    return verdict == Verdict::forced ? kExitOk : kExitUnsafe;
+    return verdict == Verdict::forced ? kExitForced : kExitUnsafe;
   }
   return kExitOk;
 }
@@ -178,10 +180,12 @@ int run_plan(const PlanArgs& a) {
   }
   if (a.scan.empty()) fail("plan: SCAN is required (or --print-default-job)");
   if (a.outdir.empty()) fail("plan: -o OUTDIR is required");
-  const JobConfig job = load_job(a.job);
+  JobConfig job = load_job(a.job);
   validate(effective_plan_params(job));
   check_calibration_limit(job);  // before the scan is read (run_pipeline checks it again)
-  const PointCloud scan = read_cloud(a.scan, to_read_options(a.read));
+  const ReadOptions ro = to_read_options(a.read);
+  if (ro.units) job.part_size.read_unit_mm = units_to_mm(*ro.units);
+  const PointCloud scan = read_cloud(a.scan, ro);
   const JobResult r = naming_file(a.scan, [&] { return run_pipeline(scan, job, a.scan); });
   out(metrics_text(r));
   const int code = write_plan_outputs(r, job, a.outdir, !a.no_timestamp, a.force);

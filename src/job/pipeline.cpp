@@ -17,6 +17,36 @@ double since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
+void check_part_size(const PointCloud& cloud, const std::string& name, const PartSizeLimits& limits, bool check_max) {
+  if (cloud.empty()) return;
+  Eigen::Vector3f lo = cloud.positions.front(), hi = lo;
+  for (const Eigen::Vector3f& p : cloud.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double extent = (hi - lo).cast<double>().maxCoeff();
+  if (extent >= limits.min_mm && (extent <= limits.max_mm || !check_max)) return;
+  // Which unit would put the part in range? The file's numbers are extent / read_unit_mm.
+  struct Unit {
+    const char* name;
+    double mm;
+  };
+  constexpr Unit kUnits[] = {{"mm", 1.0}, {"m", 1000.0}, {"in", 25.4}};
+  std::string hint;
+  for (const Unit& to : kUnits) {
+    if (std::abs(to.mm - limits.read_unit_mm) < 1e-9) continue;
+    const double e = extent / limits.read_unit_mm * to.mm;  // the same numbers read in `to`
+    if (e >= limits.min_mm && e <= limits.max_mm)
+      hint += fmt::format("; if the file is in {} (it would measure {:.0f} mm), read it with --units {}", to.name, e,
+                          to.name);
+  }
+  const bool small = extent < limits.min_mm;
+  fail(name, fmt::format("the part measures {:.4g} mm across{}, {} than {} = {} mm, {}{}", extent,
+                         check_max ? " (after the outlier removal)" : "", small ? "less" : "more", small ? "scan.min_size_mm" : "scan.max_size_mm",
+                         small ? limits.min_mm : limits.max_mm,
+                         small ? "too small for a radome" : "larger than any robot cell", hint));
+}
+
 PlanParams effective_plan_params(const JobConfig& job) {
   PlanParams p = job.plan;
   p.process.line_mm = job.segment.h_mm;
@@ -44,12 +74,16 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   PlanParams plan_params = effective_plan_params(job);
   validate(plan_params);
   if (scan.empty()) fail(scan_name, "the scan has no points");
+  // Too small before anything (outliers only make the box larger), too large after the outlier
+  // removal (a stray point far away must not refuse a good scan).
+  check_part_size(scan, scan_name, job.part_size, false);
 
   JobResult r;
   r.scan_name = scan_name;
   r.scan_points = scan.size();
   r.pre = preprocess(scan, job.preprocess);
   r.stages = r.pre.stages;
+  check_part_size(r.pre.cloud, scan_name, job.part_size, true);
 
   auto t0 = Clock::now();
   r.frame = align(r.pre.cloud, job.align);

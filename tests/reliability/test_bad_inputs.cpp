@@ -169,6 +169,16 @@ const std::vector<Case> kTable = {
     {"calib_mistyped.csv", {"calibrate", "--max-rms", "20", "{in}", "-o", "{out}/calib.yaml"}, "within the limit 20 mm, but 1 pair(s) are off by more than the limit and by more than 3x the median residual 4.32 mm: pair 4 (line 5) is 24.1 mm off"},
     {"calib_rms_over.yaml", {"plan", "-c", "job_calibration_rms_over.yaml", "geo_plane.xyz", "-o", "{out}"}, "RMS residual 8.25 mm"},
     {"job_calibration_rms_over.yaml", {"plan", "-c", "{in}", "geo_plane.xyz", "-o", "{out}"}, "safety.max_calibration_rms_mm = 1 mm"},
+    // ---- units and sizes (a warning folds into the one error line), plan.json schemas ----
+    {"geo_plane_metres.xyz", {"plan", "{in}", "-o", "{out}"}, "less than scan.min_size_mm = 50 mm"},
+    {"geo_plane_metres.xyz", {"plan", "{in}", "-o", "{out}"}, "read it with --units m (after warning:"},
+    {"geo_plane_metres.xyz", {"plan", "{in}", "-o", "{out}", "--set", "scan.min_size_mm=0.1"}, "voxel grid"},
+    {"geo_plane.xyz", {"plan", "{in}", "--units", "m", "-o", "{out}"}, "more than scan.max_size_mm = 10000 mm"},
+    {"geo_plane.xyz", {"plan", "{in}", "--units", "in", "-o", "{out}", "--set", "scan.max_size_mm=5000"}, "it would measure 290 mm), read it with --units mm"},
+    {"geo_tiny_collinear.xyz", {"align", "{in}", "{out}/a.ply"}, "(after warning:"},
+    {"plan_schema_999.json", {"report", "{in}", "-o", "{out}/r.html"}, "schema_version 999 is not 1"},
+    {"plan_schema_text.json", {"report", "{in}", "-o", "{out}/r.html"}, "schema_version \"1\" is not 1"},
+    {"plan_format_other.json", {"report", "{in}", "-o", "{out}/r.html"}, "format \"noether-toolpath\""},
 };
 // clang-format on
 

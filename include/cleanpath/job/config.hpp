@@ -60,7 +60,17 @@ struct SafetyConfig {
   std::optional<std::array<double, 6>> workspace;  ///< [xmin, ymin, zmin, xmax, ymax, zmax], robot frame
 };
 
+/// The size of the part a robot cell can clean, checked on the preprocessed cloud before the
+/// costly stages (align, segment, plan scale with the part's size, not only its points).
+struct PartSizeLimits {
+  double min_mm = 50;     ///< smallest extent (the largest side of the cloud's bounding box)
+  double max_mm = 10000;  ///< largest extent: beyond any robot cell (an IRB 6700 reaches 2.6 m)
+  /// The unit the scan was read in, in mm (--units: 1, 1000, 25.4), for the hint; not a job key.
+  double read_unit_mm = 1;
+};
+
 struct JobConfig {
+  PartSizeLimits part_size;  ///< scan.min_size_mm, scan.max_size_mm
   PreprocessParams preprocess;
   AlignParams align;
   SegmentParams segment;

@@ -75,6 +75,14 @@ PlanParams effective_plan_params(const JobConfig& job);
 /// file recording no RMS (hand-written, older) and an inline matrix pass unchecked.
 void check_calibration_limit(const JobConfig& job);
 
+/// Refuses a cloud whose extent (the largest side of its axis-aligned bounding box) is below
+/// limits.min_mm or (with check_max) above limits.max_mm: an Error naming `name`, the extent, the
+/// key and, when another unit puts the part in range (a millimetre scan read with --units m is 1000
+/// times too large), the --units that would. run_pipeline checks the raw scan against the minimum
+/// (outliers only enlarge the box) and the preprocessed cloud against both, before align.
+void check_part_size(const PointCloud& cloud, const std::string& name, const PartSizeLimits& limits,
+                     bool check_max = true);
+
 /// Runs every stage on `scan`. Throws Error (naming the stage's key) for bad parameters and a
 /// calibration over its limit (check_calibration_limit) before any work, and for degenerate geometry.
 JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name);
