@@ -14,6 +14,7 @@
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/file.hpp"
+#include "cleanpath/core/yaml_keys.hpp"
 
 namespace cleanpath {
 namespace fs = std::filesystem;
@@ -406,9 +407,11 @@ CalibrationFile read_calibration_file(const fs::path& yaml) {
   std::error_code ec;
   if (!fs::is_regular_file(yaml, ec)) throw Error(yaml, "calibration file not found");
   const MappedFile file(yaml);
+  const std::string text(file.view());
+  check_yaml_keys(text, yaml);  // two scan_to_robot (or a second document): yaml-cpp would keep one silently
   YAML::Node root;
   try {
-    root = YAML::Load(std::string(file.view()));
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw Error(yaml, "not valid YAML: " + e.msg, Location::line(static_cast<std::uint64_t>(e.mark.line + 1)));
   }
