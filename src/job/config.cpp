@@ -6,12 +6,15 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <charconv>
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 #include <fmt/format.h>
 
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/yaml_keys.hpp"
 #include "cleanpath/post/program.hpp"
 #include "cleanpath/robot/calibration.hpp"
 #include "cleanpath/robot/kinematics.hpp"
@@ -25,13 +28,34 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 struct Ctx {
   std::string origin;  // file name, or "--set"
   std::string key;
+  /// One line, whatever the key or value held (a newline in a YAML key or value is shown as \n).
   [[noreturn]] void bad(const std::string& what) const {
-    throw Error(origin, what, Location::at_key(key));
+    throw Error(origin, escape_for_message(what), Location::at_key(escape_for_message(key)));
   }
 };
 
+// The physical range of a numeric key (issue 15): values outside it are refused when the job loads,
+// naming the key, the value and the range, so no stage, program or controller ever sees them.
+struct Range {
+  double lo, hi;
+  const char* unit = "";
+  bool lo_open = false, hi_open = false;  ///< (lo, ...] / [..., hi)
+};
+std::string range_text(const Range& r) {
+  std::string s = fmt::format("{}{}, {}{}", r.lo_open ? "(" : "[", r.lo, r.hi, r.hi_open ? ")" : "]");
+  if (*r.unit) s += fmt::format(" {}", r.unit);
+  return s;
+}
+bool inside(double v, const Range& r) {
+  return (r.lo_open ? v > r.lo : v >= r.lo) && (r.hi_open ? v < r.hi : v <= r.hi);
+}
+[[noreturn]] void out_of_range(const Ctx& c, const std::string& value, const Range& r) {
+  c.bad(fmt::format("{} = {} is out of range {}", c.key, value, range_text(r)));
+}
+
 template <typename T>
 T as(const YAML::Node& n, const Ctx& c, const char* type) {
+  if (n.IsNull()) c.bad(fmt::format("{} has no value (expected {})", c.key, type));
   if (!n.IsScalar()) c.bad(fmt::format("expected {}, got a {}", type, n.IsSequence() ? "list" : "map"));
   try {
     return n.as<T>();
@@ -41,30 +65,45 @@ T as(const YAML::Node& n, const Ctx& c, const char* type) {
 }
 double as_double(const YAML::Node& n, const Ctx& c) {
   const double v = as<double>(n, c, "a number");
-  if (!std::isfinite(v)) c.bad("expected a finite number");
+  if (!std::isfinite(v)) c.bad(fmt::format("expected a finite number, got '{}'", n.Scalar()));
   return v;
 }
-double positive(const YAML::Node& n, const Ctx& c) {
+double number(const YAML::Node& n, const Ctx& c, const Range& r) {
   const double v = as_double(n, c);
-  if (v <= 0) c.bad(fmt::format("must be > 0, got {}", v));
+  if (!inside(v, r)) out_of_range(c, fmt::format("{}", v), r);
   return v;
 }
-double non_negative(const YAML::Node& n, const Ctx& c) {
-  const double v = as_double(n, c);
-  if (v < 0) c.bad(fmt::format("must be >= 0, got {}", v));
-  return v;
-}
-int int_at_least(const YAML::Node& n, const Ctx& c, int lo) {
-  const int v = as<int>(n, c, "an integer");
-  if (v < lo) c.bad(fmt::format("must be >= {}, got {}", lo, v));
-  return v;
+/// An integer in [lo, hi], parsed without overflow: a value beyond the int range is out of range,
+/// never wrapped; 1e3 is 1000, 2.5 is not an integer.
+int integer(const YAML::Node& n, const Ctx& c, int lo, int hi, const char* unit = "") {
+  const Range r{double(lo), double(hi), unit};
+  if (n.IsNull()) c.bad(fmt::format("{} has no value (expected an integer)", c.key));
+  if (!n.IsScalar()) c.bad(fmt::format("expected an integer, got a {}", n.IsSequence() ? "list" : "map"));
+  const std::string& s = n.Scalar();
+  long long v = 0;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec == std::errc::result_out_of_range) out_of_range(c, s, r);
+  if (ec != std::errc{} || ptr != s.data() + s.size()) {
+    double d = 0;
+    try {
+      d = n.as<double>();
+    } catch (const YAML::Exception&) {
+      c.bad(fmt::format("expected an integer, got '{}'", s));
+    }
+    if (std::isnan(d) || (std::isfinite(d) && d != std::floor(d)))
+      c.bad(fmt::format("expected an integer, got '{}'", s));
+    if (!(d >= lo && d <= hi)) out_of_range(c, s, r);
+    v = static_cast<long long>(d);
+  }
+  if (v < lo || v > hi) out_of_range(c, s, r);
+  return static_cast<int>(v);
 }
 bool as_bool(const YAML::Node& n, const Ctx& c) { return as<bool>(n, c, "true or false"); }
 std::string as_string(const YAML::Node& n, const Ctx& c) { return as<std::string>(n, c, "text"); }
-Eigen::Vector3d as_vec3(const YAML::Node& n, const Ctx& c) {
+Eigen::Vector3d as_vec3(const YAML::Node& n, const Ctx& c, const Range& r) {
   if (!n.IsSequence() || n.size() != 3) c.bad("expected a list of three numbers [x, y, z]");
   Eigen::Vector3d v;
-  for (int i = 0; i < 3; ++i) v[i] = as_double(n[i], c);
+  for (int i = 0; i < 3; ++i) v[i] = number(n[i], c, r);
   return v;
 }
 template <typename E>
@@ -76,6 +115,18 @@ E as_enum(const YAML::Node& n, const Ctx& c, std::initializer_list<std::pair<con
     names += (names.empty() ? "" : ", ") + std::string(name);
   }
   c.bad(fmt::format("'{}' is not one of {}", s, names));
+}
+/// A YAML double-quoted string: a path with a quote, backslash or newline prints and reads back.
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') out += std::string("\\") + ch;
+    else if (ch == '\n') out += "\\n";
+    else if (u < 0x20 || u == 0x7f) out += fmt::format("\\x{:02x}", u);
+    else out += ch;
+  }
+  return out + "\"";
 }
 std::string num(double v) { return fmt::format("{}", v); }
 std::string axis_spec_to_string(const AlignParams& a) {
@@ -92,9 +143,17 @@ std::string axis_spec_to_string(const AlignParams& a) {
 }
 std::string vec(const Eigen::Vector3d& v) { return fmt::format("[{}, {}, {}]", v.x(), v.y(), v.z()); }
 
+/// A voxel leaf: 0 (off) or [0.01, 100] mm.
+double leaf(const YAML::Node& n, const Ctx& c) {
+  const double v = as_double(n, c);
+  if (v != 0 && !inside(v, {0.01, 100}))
+    c.bad(fmt::format("{} = {} is out of range: 0 (off) or [0.01, 100] mm", c.key, v));
+  return v;
+}
+
 struct KeyDef {
   std::string name;
-  std::string doc;
+  std::string doc;  ///< what it does, with its allowed range and why
   std::function<void(JobConfig&, const YAML::Node&, const Ctx&)> set;
   std::function<std::string(const JobConfig&)> get;
 };
@@ -102,16 +161,18 @@ struct KeyDef {
 const std::vector<KeyDef>& keys() {
   static const std::vector<KeyDef> k = {
       // ---- preprocess (paper 2.1.2) ----
-      {"preprocess.voxel_mm", "voxel grid leaf size, all axes (mm); 0 disables the voxel filter",
+      {"preprocess.voxel_mm", "voxel grid leaf size, all axes (mm); 0 disables the voxel filter; 0 or [0.01, 100] mm (a scanner's point "
+       "spacing is 0.05-5 mm; a 100 mm leaf leaves a few points on a radome)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         j.preprocess.voxel.leaf_mm = Eigen::Vector3d::Constant(non_negative(n, c));
+         j.preprocess.voxel.leaf_mm = Eigen::Vector3d::Constant(leaf(n, c));
        },
        [](const JobConfig& j) { return num(j.preprocess.voxel.leaf_mm.x()); }},
-      {"preprocess.voxel_xyz_mm", "per-axis leaf size [x, y, z] (mm); overrides voxel_mm when given",
+      {"preprocess.voxel_xyz_mm", "per-axis leaf size [x, y, z] (mm); overrides voxel_mm when given; each 0 or [0.01, 100] mm as voxel_mm",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          if (n.IsNull()) return;
-         const Eigen::Vector3d v = as_vec3(n, c);
-         if ((v.array() < 0).any()) c.bad("leaf sizes must be >= 0");
+         if (!n.IsSequence() || n.size() != 3) c.bad("expected a list of three numbers [x, y, z]");
+         Eigen::Vector3d v;
+         for (int i = 0; i < 3; ++i) v[i] = leaf(n[static_cast<std::size_t>(i)], c);
          j.preprocess.voxel.leaf_mm = v;
        },
        [](const JobConfig& j) {
@@ -121,11 +182,12 @@ const std::vector<KeyDef>& keys() {
       {"preprocess.sor", "statistical outlier removal on/off",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.enabled = as_bool(n, c); },
        [](const JobConfig& j) { return std::string(j.preprocess.sor.enabled ? "true" : "false"); }},
-      {"preprocess.sor_k", "neighbours per point for outlier removal (paper: 50)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.k = int_at_least(n, c, 1); },
+      {"preprocess.sor_k", "neighbours per point for outlier removal (paper: 50); [1, 1000] (more only costs time: the mean "
+       "distance to 1000 neighbours is already a regional, not a local, measure)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.k = integer(n, c, 1, 1000); },
        [](const JobConfig& j) { return num(j.preprocess.sor.k); }},
-      {"preprocess.sor_std", "threshold T = mu + sor_std * sigma (paper eq. 4 text: 1)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.std_mul = non_negative(n, c); },
+      {"preprocess.sor_std", "threshold T = mu + sor_std * sigma (paper eq. 4 text: 1); [0, 10] (beyond 10 sigma nothing is removed)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.std_mul = number(n, c, {0, 10}); },
        [](const JobConfig& j) { return num(j.preprocess.sor.std_mul); }},
       // ---- align (paper 2.1.3) ----
       {"align.axis", "symmetry axis: auto (fit a surface of revolution), paper (PCA, eqs. 5-11), x, y, z, or \"ax,ay,az\"",
@@ -138,14 +200,15 @@ const std::vector<KeyDef>& keys() {
          }
        },
        [](const JobConfig& j) { return axis_spec_to_string(j.align); }},
-      {"align.azimuth_ref", "direction [x, y, z] in the scan frame that defines azimuth zero (null: scan X)",
+      {"align.azimuth_ref", "direction [x, y, z] in the scan frame that defines azimuth zero (null: scan X); components in [-1e6, 1e6], "
+       "not all 0",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          if (n.IsNull()) {
            j.align.azimuth_ref.reset();
            return;
          }
-         const Eigen::Vector3d v = as_vec3(n, c);
-         if (v.norm() == 0) c.bad("must not be the zero vector");
+         const Eigen::Vector3d v = as_vec3(n, c, {-1e6, 1e6});
+         if (v.norm() < 1e-9) c.bad("must not be the zero vector");
          j.align.azimuth_ref = v;
        },
        [](const JobConfig& j) { return j.align.azimuth_ref ? vec(*j.align.azimuth_ref) : std::string("null"); }},
@@ -155,31 +218,30 @@ const std::vector<KeyDef>& keys() {
          j.segment.layering = as_enum<Layering>(n, c, {{"adaptive", Layering::adaptive}, {"paper", Layering::paper}});
        },
        [](const JobConfig& j) { return std::string(j.segment.layering == Layering::paper ? "paper" : "adaptive"); }},
-      {"segment.h_mm", "laser cleaning range h: slant height of a layer (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.h_mm = positive(n, c); },
+      {"segment.h_mm", "laser cleaning range h: slant height of a layer (mm); [10, 1000] mm (a galvo head's line is 10-500 mm)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.h_mm = number(n, c, {10, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.segment.h_mm); }},
-      {"segment.theta_deg", "paper layering angle theta (degrees, 0 <= theta < 90; paper experiment 36.87)",
+      {"segment.theta_deg", "paper layering angle theta (degrees; paper experiment 36.87); [0, 80] degrees (dh = h cos theta: 80 already "
+       "cuts layers 6 times thinner than h)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         const double d = as_double(n, c);
-         if (d < 0 || d >= 90) c.bad(fmt::format("must be in [0, 90) degrees, got {}", d));
-         j.segment.theta_rad = d * kDeg;
+         j.segment.theta_rad = number(n, c, {0, 80, "degrees"}) * kDeg;
        },
        [](const JobConfig& j) { return num(std::round(j.segment.theta_rad / kDeg * 1e9) / 1e9); }},
-      {"segment.overlap", "overlap between neighbouring bands and sectors, fraction of h and of w (0 <= overlap < 1)",
+      {"segment.overlap", "overlap between neighbouring bands and sectors, fraction of h and of w; [0, 0.9] (0.9 already cleans every "
+       "spot 10 times; towards 1 the step between layers goes to 0)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         const double v = as_double(n, c);
-         if (v < 0 || v >= 1) c.bad(fmt::format("must be in [0, 1), got {}", v));
-         j.segment.overlap = v;
+         j.segment.overlap = number(n, c, {0, 0.9});
        },
        [](const JobConfig& j) { return num(j.segment.overlap); }},
-      {"segment.pixel_mm", "projection image resolution (mm per pixel)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.pixel_mm = positive(n, c); },
+      {"segment.pixel_mm", "projection image resolution (mm per pixel); [0.01, 10] mm and at most a quarter of the layer and sector "
+       "step (h and w times 1 - overlap)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.pixel_mm = number(n, c, {0.01, 10, "mm"}); },
        [](const JobConfig& j) { return num(j.segment.pixel_mm); }},
-      {"segment.w_mm", "horizontal cleaning range w: arc length of a sector (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.w_mm = positive(n, c); },
+      {"segment.w_mm", "horizontal cleaning range w: arc length of a sector (mm); [10, 1000] mm as h",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.w_mm = number(n, c, {10, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.segment.w_mm); }},
-      {"segment.min_points", "slices with fewer points are merged with a neighbour",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.min_points = int_at_least(n, c, 1); },
+      {"segment.min_points", "slices with fewer points are merged with a neighbour; [1, 100000]",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.min_points = integer(n, c, 1, 100000); },
        [](const JobConfig& j) { return num(j.segment.min_points); }},
       {"segment.labelling", "how points get their sector: projection (the paper's label image) or polar (atan2)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
@@ -202,8 +264,9 @@ const std::vector<KeyDef>& keys() {
          j.plan.order = as_enum<LayerOrder>(n, c, {{"base_to_apex", LayerOrder::base_to_apex}, {"apex_to_base", LayerOrder::apex_to_base}});
        },
        [](const JobConfig& j) { return layer_order_name(j.plan.order); }},
-      {"plan.normal_k", "neighbours of the normal's plane fit (paper eq. 14)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.points.normal_k = static_cast<std::size_t>(int_at_least(n, c, 3)); },
+      {"plan.normal_k", "neighbours of the normal's plane fit (paper eq. 14: 30); [3, 500] (a plane needs 3; 500 points span a "
+       "patch of several cm at scanner densities)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.points.normal_k = static_cast<std::size_t>(integer(n, c, 3, 500)); },
        [](const JobConfig& j) { return num(static_cast<double>(j.plan.points.normal_k)); }},
       {"plan.normal_method", "cleaning-point normals: quadric (fit with curvature, default) or pca (paper eqs. 14-17)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
@@ -213,27 +276,27 @@ const std::vector<KeyDef>& keys() {
       {"plan.project_to_surface", "move each slice centroid (eq. 13, inside the shell) onto the local surface",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.points.project_to_surface = as_bool(n, c); },
        [](const JobConfig& j) { return std::string(j.plan.points.project_to_surface ? "true" : "false"); }},
-      {"plan.travel_speed_mm_s", "TCP speed of laser-off moves: approach, retract, step-mode moves (mm/s)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.travel_speed_mm_s = positive(n, c); },
+      {"plan.travel_speed_mm_s", "TCP speed of laser-off moves: approach, retract, step-mode moves (mm/s); [1, 5000] mm/s (5000: RAPID's vmax)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.travel_speed_mm_s = number(n, c, {1, 5000, "mm/s"}); },
        [](const JobConfig& j) { return num(j.plan.travel_speed_mm_s); }},
-      {"plan.transition_speed_factor", "layer transitions run at this fraction of the travel speed (0 < f <= 1)",
+      {"plan.transition_speed_factor", "layer transitions run at this fraction of the travel speed; [0.01, 1], and at least 1 mm/s with "
+       "plan.travel_speed_mm_s",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         const double v = positive(n, c);
-         if (v > 1) c.bad(fmt::format("must be in (0, 1], got {}", v));
-         j.plan.transition_speed_factor = v;
+         j.plan.transition_speed_factor = number(n, c, {0.01, 1});
        },
        [](const JobConfig& j) { return num(j.plan.transition_speed_factor); }},
-      {"plan.approach_mm", "approach and retract distance along the tool axis (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.approach_mm = non_negative(n, c); },
+      {"plan.approach_mm", "approach and retract distance along the tool axis (mm); [0, 1000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.approach_mm = number(n, c, {0, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.approach_mm); }},
-      {"plan.chord_tol_mm", "largest deviation of a straight move from the planned curve (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.chord_tol_mm = positive(n, c); },
+      {"plan.chord_tol_mm", "largest deviation of a straight move from the planned curve (mm); [0.01, 10] mm (below 0.01 mm is under "
+       "the robot's repeatability, above 10 mm far outside the depth of focus)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.chord_tol_mm = number(n, c, {0.01, 10, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.chord_tol_mm); }},
-      {"plan.max_step_mm", "largest distance between consecutive targets (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.max_step_mm = positive(n, c); },
+      {"plan.max_step_mm", "largest distance between consecutive targets (mm); [1, 1000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.max_step_mm = number(n, c, {1, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.max_step_mm); }},
-      {"plan.station_spacing_mm", "largest distance between surface stations the path is fitted through (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.station_spacing_mm = positive(n, c); },
+      {"plan.station_spacing_mm", "largest distance between surface stations the path is fitted through (mm); [1, 1000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.station_spacing_mm = number(n, c, {1, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.station_spacing_mm); }},
       {"plan.unscanned", "over surface the scan did not measure: skip (laser off there; rings become arcs over the "
                          "scanned side), refuse (the safety gate refuses laser over it: exit 3) or revolve (clean it over "
@@ -244,77 +307,74 @@ const std::vector<KeyDef>& keys() {
        },
        [](const JobConfig& j) { return unscanned_name(j.plan.unscanned); }},
       {"plan.bridge_gap_mm", "scan holes up to this size are bridged by the surface model and cleaned; larger unscanned "
-                             "areas follow plan.unscanned (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.bridge_gap_mm = non_negative(n, c); },
+                             "areas follow plan.unscanned (mm); [0, 10000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.bridge_gap_mm = number(n, c, {0, 10000, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.bridge_gap_mm); }},
       // ---- tool ----
-      {"tool.focal_mm", "focal distance L from the laser head to the surface (paper eq. 18, mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.focal_mm = positive(n, c); },
+      {"tool.focal_mm", "focal distance L from the laser head to the surface (paper eq. 18, mm); [10, 2000] mm (f-theta lenses of "
+       "cleaning heads: 100-1000 mm)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.focal_mm = number(n, c, {10, 2000, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.focal_mm); }},
       // ---- tool (beyond focal_mm) ----
-      {"tool.tcp_mm", "TCP (the laser focal point) in the flange frame [x, y, z] (mm); null: head_length_mm + focal_mm along the beam axis",
+      {"tool.tcp_mm", "TCP (the laser focal point) in the flange frame [x, y, z] (mm); null: head_length_mm + focal_mm along the "
+       "beam axis; each in [-5000, 5000] mm",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          if (n.IsNull()) {
            j.tool.tcp_mm.reset();
            return;
          }
-         j.tool.tcp_mm = as_vec3(n, c);
+         j.tool.tcp_mm = as_vec3(n, c, {-5000, 5000, "mm"});
        },
        [](const JobConfig& j) { return j.tool.tcp_mm ? vec(*j.tool.tcp_mm) : std::string("null"); }},
-      {"tool.mount_tilt_deg", "the laser head's beam axis turned from the flange z about the flange y (degrees); keeps the wrist out of its singularity on steep tool axes",
+      {"tool.mount_tilt_deg", "the laser head's beam axis turned from the flange z about the flange y (degrees); keeps the wrist out of its "
+       "singularity on steep tool axes; (-90, 90) degrees",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         const double d = as_double(n, c);
-         if (d <= -90 || d >= 90) c.bad(fmt::format("must be in (-90, 90) degrees, got {}", d));
-         j.tool.mount_tilt_deg = d;
+         j.tool.mount_tilt_deg = number(n, c, {-90, 90, "degrees", true, true});
        },
        [](const JobConfig& j) { return num(j.tool.mount_tilt_deg); }},
-      {"tool.mass_kg", "laser head mass (kg), for the controller's tool data",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.tool.mass_kg = positive(n, c); },
+      {"tool.mass_kg", "laser head mass (kg), for the controller's tool data; [0.1, 300] kg (the IRB 6700 carries 150-300 kg)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.tool.mass_kg = number(n, c, {0.1, 300, "kg"}); },
        [](const JobConfig& j) { return num(j.tool.mass_kg); }},
-      {"tool.head_radius_mm", "laser head body: radius of the cylinder checked for clearance (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.tool.head_radius_mm = positive(n, c); },
+      {"tool.head_radius_mm", "laser head body: radius of the cylinder checked for clearance (mm); [1, 1000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.tool.head_radius_mm = number(n, c, {1, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.tool.head_radius_mm); }},
-      {"tool.head_length_mm", "laser head body: length from the beam exit back to the flange (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.tool.head_length_mm = positive(n, c); },
+      {"tool.head_length_mm", "laser head body: length from the beam exit back to the flange (mm); [1, 3000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.tool.head_length_mm = number(n, c, {1, 3000, "mm"}); },
        [](const JobConfig& j) { return num(j.tool.head_length_mm); }},
       // ---- laser (paper Table 1) ----
-      {"laser.spot_mm", "beam (spot) diameter at focus (mm; Table 1: 0.34)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.spot_mm = positive(n, c); },
+      {"laser.spot_mm", "beam (spot) diameter at focus (mm; Table 1: 0.34); [0.01, 10] mm (cleaning lasers: 0.05-5 mm)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.spot_mm = number(n, c, {0.01, 10, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.spot_mm); }},
-      {"laser.rep_rate_khz", "pulse repetition rate (kHz; Table 1: 20-50)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.rep_rate_khz = positive(n, c); },
+      {"laser.rep_rate_khz", "pulse repetition rate (kHz; Table 1: 20-50); [1, 10000] kHz (pulsed cleaning sources: 1 kHz-4 MHz)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.rep_rate_khz = number(n, c, {1, 10000, "kHz"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.rep_rate_khz); }},
-      {"laser.pulse_ns", "pulse width (ns; Table 1: 100)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.pulse_ns = positive(n, c); },
+      {"laser.pulse_ns", "pulse width (ns; Table 1: 100); [0.001, 1000000] ns (picosecond to millisecond pulses)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.pulse_ns = number(n, c, {0.001, 1e6, "ns"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.pulse_ns); }},
-      {"laser.pulse_mj", "single pulse energy (mJ; Table 1: at most 50), capped by power / rep rate",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.pulse_mj = positive(n, c); },
+      {"laser.pulse_mj", "single pulse energy (mJ; Table 1: at most 50), capped by power / rep rate; [0.0001, 1000] mJ",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.pulse_mj = number(n, c, {0.0001, 1000, "mJ"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.pulse_mj); }},
-      {"laser.power_w", "maximum mean power of the source (W; section 3: 1000)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.power_w = positive(n, c); },
+      {"laser.power_w", "maximum mean power of the source (W; section 3: 1000); [1, 50000] W (cleaning sources: 20 W-6 kW)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.power_w = number(n, c, {1, 50000, "W"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.power_w); }},
-      {"laser.spot_overlap", "overlap of neighbouring spots along the galvo line (0 <= f < 1)",
+      {"laser.spot_overlap", "overlap of neighbouring spots along the galvo line; [0, 0.95] (0.95: every point hit 20 times; towards 1 the pitch and "
+       "the cleaning speed go to 0)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         const double v = as_double(n, c);
-         if (v < 0 || v >= 1) c.bad(fmt::format("must be in [0, 1), got {}", v));
-         j.plan.process.laser.spot_overlap = v;
+         j.plan.process.laser.spot_overlap = number(n, c, {0, 0.95});
        },
        [](const JobConfig& j) { return num(j.plan.process.laser.spot_overlap); }},
-      {"laser.line_overlap", "overlap of neighbouring galvo lines (0 <= f < 1)",
+      {"laser.line_overlap", "overlap of neighbouring galvo lines; [0, 0.95] (0.95: every point hit 20 times; towards 1 the pitch and "
+       "the cleaning speed go to 0)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         const double v = as_double(n, c);
-         if (v < 0 || v >= 1) c.bad(fmt::format("must be in [0, 1), got {}", v));
-         j.plan.process.laser.line_overlap = v;
+         j.plan.process.laser.line_overlap = number(n, c, {0, 0.95});
        },
        [](const JobConfig& j) { return num(j.plan.process.laser.line_overlap); }},
-      {"laser.focal_depth_mm", "depth of focus: the surface is cleaned within +- this of the focal point (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.focal_depth_mm = positive(n, c); },
+      {"laser.focal_depth_mm", "depth of focus: the surface is cleaned within +- this of the focal point (mm); [0.01, 100] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.focal_depth_mm = number(n, c, {0.01, 100, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.focal_depth_mm); }},
-      {"laser.max_incidence_deg", "largest angle between beam and surface normal that still cleans (degrees)",
+      {"laser.max_incidence_deg", "largest angle between beam and surface normal that still cleans (degrees); (0, 90) degrees",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         const double d = as_double(n, c);
-         if (d <= 0 || d >= 90) c.bad(fmt::format("must be in (0, 90) degrees, got {}", d));
-         j.plan.process.laser.max_incidence_rad = d * kDeg;
+         j.plan.process.laser.max_incidence_rad = number(n, c, {0, 90, "degrees", true, true}) * kDeg;
        },
        [](const JobConfig& j) { return num(std::round(j.plan.process.laser.max_incidence_rad / kDeg * 1e9) / 1e9); }},
       // ---- robot (paper 2.3.1 and section 3) ----
@@ -328,7 +388,7 @@ const std::vector<KeyDef>& keys() {
          }
          j.robot.model = m;
        },
-       [](const JobConfig& j) { return fmt::format("\"{}\"", j.robot.model); }},
+       [](const JobConfig& j) { return quoted(j.robot.model); }},
       {"robot.calibration", "scan -> robot base: a calib.yaml from `cleanpath calibrate`, or 16 numbers (4x4 row major); null: no robot stage",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          if (n.IsNull()) {
@@ -362,7 +422,7 @@ const std::vector<KeyDef>& keys() {
        },
        [](const JobConfig& j) {
          if (!j.robot.scan_to_robot) return std::string("null");
-         if (j.robot.calibration_source != "inline") return fmt::format("\"{}\"", j.robot.calibration_source);
+         if (j.robot.calibration_source != "inline") return quoted(j.robot.calibration_source);
          std::string s = "[";
          for (int r = 0; r < 4; ++r)
            for (int col = 0; col < 4; ++col)
@@ -371,45 +431,51 @@ const std::vector<KeyDef>& keys() {
        }},
       {"robot.max_joint_step_deg",
        "largest joint change between consecutive targets (degrees); a larger step goes on a laser-off move where one "
-       "can take it, the safety gate refuses one on a laser-on move",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.max_joint_step_deg = positive(n, c); },
+       "can take it, the safety gate refuses one on a laser-on move; [0.1, 360] degrees",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.max_joint_step_deg = number(n, c, {0.1, 360, "degrees"}); },
        [](const JobConfig& j) { return num(j.robot.max_joint_step_deg); }},
-      {"robot.roll_step_deg", "allowed turns of the tool about its axis, in steps of this (180: the galvo line's half turn only; 0: none)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.roll_step_deg = non_negative(n, c); },
+      {"robot.roll_step_deg", "allowed turns of the tool about its axis, in steps of this (180: the galvo line's half turn only; 0: none); "
+       "0 or [1, 360] degrees (each step is a candidate pose tried at every target)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         const double v = as_double(n, c);
+         if (v != 0 && !inside(v, {1, 360})) c.bad(fmt::format("{} = {} is out of range: 0 (none) or [1, 360] degrees", c.key, v));
+         j.robot.roll_step_deg = v;
+       },
        [](const JobConfig& j) { return num(j.robot.roll_step_deg); }},
-      {"robot.regions", "angular regions the part is cleaned in (turned between them); 0: as few as the robot's reach allows",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.regions = int_at_least(n, c, 0); },
+      {"robot.regions", "angular regions the part is cleaned in (turned between them); 0: as few as the robot's reach allows; [0, 36] "
+       "(36: 10 degrees of the part each)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.regions = integer(n, c, 0, 36); },
        [](const JobConfig& j) { return num(j.robot.regions); }},
-      {"robot.max_regions", "most regions tried when robot.regions is 0",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.max_regions = int_at_least(n, c, 1); },
+      {"robot.max_regions", "most regions tried when robot.regions is 0; [1, 36]",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.max_regions = integer(n, c, 1, 36); },
        [](const JobConfig& j) { return num(j.robot.max_regions); }},
       {"robot.turn_time_s", "time to turn the part between two regions, counted in the cell cycle time and the cell "
-                            "rate (s; a manual turn by an operator ~120 s)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.turn_time_s = non_negative(n, c); },
+                            "rate (s; a manual turn by an operator ~120 s); [0, 86400] s",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.turn_time_s = number(n, c, {0, 86400, "s"}); },
        [](const JobConfig& j) { return num(j.robot.turn_time_s); }},
       {"robot.turntable", "a turntable turns the part between regions (else the operator is asked to)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.turntable = as_bool(n, c); },
        [](const JobConfig& j) { return std::string(j.robot.turntable ? "true" : "false"); }},
       // ---- safety gate (verify/validation.hpp) ----
-      {"safety.standoff_tol_mm", "largest focal-point distance from the measured surface at a cleaning target (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.standoff_tol_mm = positive(n, c); },
+      {"safety.standoff_tol_mm", "largest focal-point distance from the measured surface at a cleaning target (mm); [0.01, 100] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.standoff_tol_mm = number(n, c, {0.01, 100, "mm"}); },
        [](const JobConfig& j) { return num(j.safety.standoff_tol_mm); }},
-      {"safety.max_incidence_deg", "largest angle between the tool axis and the measured surface normal at a cleaning target (degrees)",
+      {"safety.max_incidence_deg", "largest angle between the tool axis and the measured surface normal at a cleaning target (degrees); (0, 90) "
+       "degrees",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         const double d = as_double(n, c);
-         if (d <= 0 || d >= 90) c.bad(fmt::format("must be in (0, 90) degrees, got {}", d));
-         j.safety.max_incidence_deg = d;
+         j.safety.max_incidence_deg = number(n, c, {0, 90, "degrees", true, true});
        },
        [](const JobConfig& j) { return num(j.safety.max_incidence_deg); }},
-      {"safety.clearance_mm", "smallest distance from the laser head (tool point and body) to any scan point (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.clearance_mm = non_negative(n, c); },
+      {"safety.clearance_mm", "smallest distance from the laser head (tool point and body) to any scan point (mm); [0, 1000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.clearance_mm = number(n, c, {0, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.safety.clearance_mm); }},
       {"safety.max_calibration_rms_mm",
        "largest RMS residual a robot.calibration file may record (mm; `plan` refuses more); files recording none "
-       "(hand-written, older) and inline matrices are not checked",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.max_calibration_rms_mm = positive(n, c); },
+       "(hand-written, older) and inline matrices are not checked; [0.001, 100] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.max_calibration_rms_mm = number(n, c, {0.001, 100, "mm"}); },
        [](const JobConfig& j) { return num(j.safety.max_calibration_rms_mm); }},
-      {"safety.workspace", "box the tool must stay in, robot frame [xmin, ymin, zmin, xmax, ymax, zmax] (mm); null: none",
+      {"safety.workspace", "box the tool must stay in, robot frame [xmin, ymin, zmin, xmax, ymax, zmax] (mm); null: none; each in "
+       "[-100000, 100000] mm",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          if (n.IsNull()) {
            j.safety.workspace.reset();
@@ -417,7 +483,7 @@ const std::vector<KeyDef>& keys() {
          }
          if (!n.IsSequence() || n.size() != 6) c.bad("expected [xmin, ymin, zmin, xmax, ymax, zmax]");
          std::array<double, 6> w{};
-         for (std::size_t i = 0; i < 6; ++i) w[i] = as_double(n[i], c);
+         for (std::size_t i = 0; i < 6; ++i) w[i] = number(n[i], c, {-1e5, 1e5, "mm"});
          for (int i = 0; i < 3; ++i)
            if (w[static_cast<std::size_t>(i)] >= w[static_cast<std::size_t>(i + 3)]) c.bad("each min must be below its max");
          j.safety.workspace = w;
@@ -447,12 +513,21 @@ const std::vector<KeyDef>& keys() {
          for (std::size_t i = 0; i < j.output.formats.size(); ++i) s += (i ? ", " : "") + j.output.formats[i];
          return s + "]";
        }},
-      {"output.zone_mm", "fly-by zone radius of the programs' moves (mm)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.zone_mm = positive(n, c); },
+      {"output.zone_mm", "fly-by zone radius of the programs' moves (mm); [0.01, 500] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.zone_mm = number(n, c, {0.01, 500, "mm"}); },
        [](const JobConfig& j) { return num(j.output.zone_mm); }},
-      {"output.laser_signal", "controller digital output that switches the laser (RAPID)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.laser_signal = as_string(n, c); },
-       [](const JobConfig& j) { return fmt::format("\"{}\"", j.output.laser_signal); }},
+      {"output.laser_signal", "controller digital output that switches the laser (RAPID); a name: a letter, then up to 31 letters, digits "
+       "or _",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         const std::string s = as_string(n, c);
+         const bool ok = !s.empty() && s.size() <= 32 && std::isalpha(static_cast<unsigned char>(s[0])) &&
+                         std::all_of(s.begin(), s.end(), [](char ch) {
+                           return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_';
+                         });
+         if (!ok) c.bad(fmt::format("'{}' is not a signal name (a letter, then up to 31 letters, digits or _)", s));
+         j.output.laser_signal = s;
+       },
+       [](const JobConfig& j) { return quoted(j.output.laser_signal); }},
   };
   return k;
 }
@@ -487,7 +562,61 @@ const KeyDef& find_key(const std::string& name, const std::string& origin) {
   std::string hint = (best && best_d <= std::max<std::size_t>(3, name.size() / 3))
                          ? fmt::format("; did you mean '{}'?", best->name)
                          : std::string("; see cleanpath job --print-default");
-  throw Error(origin, "unknown key" + hint, Location::at_key(name));
+  throw Error(origin, "unknown key" + hint, Location::at_key(escape_for_message(name)));
+}
+
+bool is_section(const std::string& name) {
+  for (const auto& k : keys())
+    if (k.name.rfind(name + ".", 0) == 0) return true;
+  return false;
+}
+
+// Keys whose combination is absurd though each is in its range: checked once every key is set
+// (after the file, after each --set), naming the key that was set last where it is one of them.
+void check_combinations(const JobConfig& j, const std::string& origin, const std::string& last_key) {
+  const auto blame = [&](std::initializer_list<const char*> keys_involved) {
+    for (const char* k : keys_involved)
+      if (last_key == k) return std::string(k);
+    return std::string(*keys_involved.begin());
+  };
+  const auto bad = [&](const std::string& key, const std::string& what) {
+    throw Error(origin, what, Location::at_key(key));
+  };
+  const SegmentParams& s = j.segment;
+  const double step = std::min(s.h_mm, s.w_mm) * (1 - s.overlap);
+  if (s.pixel_mm > step / 4) {
+    const std::string k = blame({"segment.pixel_mm", "segment.h_mm", "segment.w_mm", "segment.overlap"});
+    bad(k, fmt::format("segment.pixel_mm = {} is too coarse for a layer/sector step of {:.3g} mm (min(segment.h_mm, "
+                       "segment.w_mm) x (1 - segment.overlap)): at most a quarter of it, {:.3g} mm",
+                       s.pixel_mm, step, step / 4));
+  }
+  const double transition = j.plan.travel_speed_mm_s * j.plan.transition_speed_factor;
+  if (transition < 1) {
+    const std::string k = blame({"plan.transition_speed_factor", "plan.travel_speed_mm_s"});
+    bad(k, fmt::format("plan.travel_speed_mm_s = {} x plan.transition_speed_factor = {} gives layer transitions at "
+                       "{:.3g} mm/s, below 1 mm/s",
+                       j.plan.travel_speed_mm_s, j.plan.transition_speed_factor, transition));
+  }
+  ProcessParams p = j.plan.process;
+  p.line_mm = s.h_mm;
+  p.field_w_mm = s.w_mm;
+  const ProcessRates r = process_rates(p);
+  const auto laser_keys = {"laser.rep_rate_khz", "laser.spot_mm", "laser.spot_overlap", "laser.line_overlap",
+                           "segment.h_mm", "segment.w_mm"};
+  if (p.mode == CleaningMode::continuous && !(r.tcp_speed_mm_s >= 0.1 && r.tcp_speed_mm_s <= 5000)) {
+    bad(blame(laser_keys),
+        fmt::format("the continuous cleaning speed laser.rep_rate_khz x spot pitch x line pitch / segment.h_mm = "
+                    "{:.3g} mm/s is outside [0.1, 5000] mm/s (the programs' speed resolution and RAPID's vmax): "
+                    "check laser.rep_rate_khz, laser.spot_mm, laser.spot_overlap, laser.line_overlap, segment.h_mm",
+                    r.tcp_speed_mm_s));
+  }
+  if (p.mode == CleaningMode::step && !(r.dwell_s <= 3600)) {
+    bad(blame(laser_keys),
+        fmt::format("the step-mode dwell segment.h_mm x segment.w_mm / (laser.rep_rate_khz x spot pitch x line pitch) "
+                    "= {:.3g} s per cleaning point is longer than an hour: check laser.rep_rate_khz, laser.spot_mm, "
+                    "laser.spot_overlap, laser.line_overlap, segment.h_mm, segment.w_mm",
+                    r.dwell_s));
+  }
 }
 
 void walk(JobConfig& job, const YAML::Node& node, const std::string& prefix, const std::string& origin) {
@@ -495,7 +624,7 @@ void walk(JobConfig& job, const YAML::Node& node, const std::string& prefix, con
     for (const auto& kv : node) {
       // YAML allows maps and lists as keys ("? a: 1"); a job key is a plain name.
       if (!kv.first.IsScalar())
-        throw Error(origin, fmt::format("a key under '{}' is a {}, not a name", prefix.empty() ? "the top level" : prefix,
+        throw Error(origin, fmt::format("a key under '{}' is a {}, not a name", prefix.empty() ? "the top level" : escape_for_message(prefix),
                                         kv.first.IsMap() ? "map" : kv.first.IsSequence() ? "list" : "null"),
                     Location::line(static_cast<std::uint64_t>(kv.first.Mark().line + 1)));
       const std::string key = kv.first.as<std::string>();
@@ -503,8 +632,9 @@ void walk(JobConfig& job, const YAML::Node& node, const std::string& prefix, con
     }
     return;
   }
+  if (node.IsNull() && (prefix.empty() || is_section(prefix)))
+    return;  // an empty file, or a section whose keys are all commented out: the defaults
   if (prefix.empty()) {
-    if (node.IsNull()) return;  // empty file: all defaults
     throw Error(origin, "a job file must be a map of sections (preprocess:, align:, segment:, ...)");
   }
   const KeyDef& k = find_key(prefix, origin);
@@ -537,6 +667,7 @@ std::vector<JobKeyInfo> job_keys() {
 }
 
 JobConfig parse_job(const std::string& text, const std::string& origin) {
+  check_yaml_keys(text, origin);  // duplicate keys and a second document: yaml-cpp would drop them silently
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -545,33 +676,39 @@ JobConfig parse_job(const std::string& text, const std::string& origin) {
   }
   JobConfig job;
   walk(job, root, "", origin);
+  check_combinations(job, origin, "");
   job.source = origin;
   return job;
 }
 
 JobConfig load_job(const std::filesystem::path& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path, "job file not found");
-  std::ifstream f(path);
+  if (std::filesystem::is_directory(path, ec)) throw Error(path, "is a directory, not a job file");
+  if (!std::filesystem::exists(path, ec)) throw Error(path, "job file not found");
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path, "is not a regular file, not a job file");
+  std::ifstream f(path, std::ios::binary);
   std::stringstream s;
   s << f.rdbuf();
+  if (!f && !f.eof()) throw Error(path, "cannot read the job file");
   return parse_job(s.str(), path.string());
 }
 
 void apply_override(JobConfig& job, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw Error("--set", fmt::format("expected key=value, got '{}'", assignment));
+    throw Error("--set", fmt::format("expected key=value, got '{}'", escape_for_message(assignment)));
   const std::string key = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
   YAML::Node node;
   try {
     node = YAML::Load(value);
   } catch (const YAML::Exception& e) {
-    throw Error("--set", fmt::format("value '{}' is not valid YAML: {}", value, e.msg), Location::at_key(key));
+    throw Error("--set", escape_for_message(fmt::format("value '{}' is not valid YAML: {}", value, e.msg)),
+                Location::at_key(escape_for_message(key)));
   }
   const KeyDef& k = find_key(key, "--set");
   k.set(job, node, Ctx{"--set", key});
+  check_combinations(job, "--set", key);
 }
 
 std::string job_to_yaml(const JobConfig& job) {
