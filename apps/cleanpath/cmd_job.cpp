@@ -1,5 +1,8 @@
 // cleanpath job: the job file itself. --print-default prints every key with its default and what it
 // does; --check FILE validates a job file (and --set overrides) and prints the resolved job.
+#include <filesystem>
+#include <system_error>
+
 #include "cleanpath/core/error.hpp"
 #include "command.hpp"
 
@@ -18,7 +21,15 @@ int run_job(const JobArgs& a) {
     out(job_to_yaml(JobConfig{}));
     return kExitOk;
   }
-  out(job_to_yaml(load_job(a.job)));
+  JobConfig job = load_job(a.job);
+  // A relative calibration path in a job file is relative to that file (sub/job.yaml's "calib.yaml"
+  // is sub/calib.yaml): the printed job names it absolutely, so it loads wherever it is saved.
+  if (job.robot.scan_to_robot && job.robot.calibration_source != "inline" && !job.robot.calibration_source.empty()) {
+    std::error_code ec;
+    const std::filesystem::path abs = std::filesystem::absolute(job.robot.calibration_source, ec);
+    if (!ec) job.robot.calibration_source = abs.lexically_normal().string();
+  }
+  out(job_to_yaml(job));
   return kExitOk;
 }
 
