@@ -1,0 +1,2 @@
+align:
+  azimuth_ref: [1e300, 0, 0]

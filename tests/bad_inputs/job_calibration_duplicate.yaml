@@ -1,0 +1,2 @@
+robot:
+  calibration: calib_duplicate_matrix.yaml

@@ -1,0 +1,2 @@
+plan:
+  chord_tol_mm: 1e-12

@@ -1,0 +1,3 @@
+segment:
+  h_mm: 10
+  pixel_mm: 5

@@ -1,0 +1,2 @@
+output:
+  laser_signal: "do\x1bLaser"

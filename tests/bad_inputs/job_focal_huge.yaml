@@ -1,0 +1,2 @@
+tool:
+  focal_mm: 1e300

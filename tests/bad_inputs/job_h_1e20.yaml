@@ -1,0 +1,2 @@
+segment:
+  h_mm: 1e20

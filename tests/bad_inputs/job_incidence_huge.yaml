@@ -1,0 +1,2 @@
+safety:
+  max_incidence_deg: 1e300

@@ -1,0 +1,2 @@
+tool:
+  mass_kg: 1e20

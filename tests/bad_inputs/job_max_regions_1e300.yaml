@@ -1,0 +1,2 @@
+robot:
+  max_regions: 1e300

@@ -1,0 +1,2 @@
+segment:
+  min_points: -2147483649

@@ -1,0 +1,2 @@
+segment:
+  "h\nmm": 80

@@ -1,0 +1,2 @@
+plan:
+  normal_k: 40000

@@ -1,0 +1,2 @@
+segment:
+  overlap: 0.9999999

@@ -1,0 +1,2 @@
+segment:
+  pixel_mm: 1e300

@@ -1,0 +1,2 @@
+laser:
+  power_w: 0

@@ -1,0 +1,2 @@
+laser:
+  pulse_ns: 1e300

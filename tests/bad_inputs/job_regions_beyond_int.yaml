@@ -1,0 +1,2 @@
+robot:
+  regions: 2147483648

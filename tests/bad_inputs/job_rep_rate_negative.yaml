@@ -1,0 +1,2 @@
+laser:
+  rep_rate_khz: -1e300

@@ -1,0 +1,2 @@
+robot:
+  roll_step_deg: 1e-9

@@ -1,0 +1,2 @@
+preprocess:
+  sor_k: 2147483647

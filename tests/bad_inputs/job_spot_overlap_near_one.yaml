@@ -1,0 +1,2 @@
+laser:
+  spot_overlap: 0.9999999

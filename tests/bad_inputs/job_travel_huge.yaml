@@ -1,0 +1,2 @@
+plan:
+  travel_speed_mm_s: 1e300

@@ -1,0 +1,2 @@
+robot:
+  turn_time_s: 1e300

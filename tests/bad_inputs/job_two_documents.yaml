@@ -1,0 +1,5 @@
+segment:
+  h_mm: 80
+---
+segment:
+  h_mm: 5

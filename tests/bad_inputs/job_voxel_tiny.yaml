@@ -1,0 +1,2 @@
+preprocess:
+  voxel_mm: 1e-300

@@ -1,0 +1,2 @@
+safety:
+  workspace: [-1e300, -1, -1, 1, 1, 1]

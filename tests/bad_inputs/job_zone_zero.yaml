@@ -1,0 +1,2 @@
+output:
+  zone_mm: 0
