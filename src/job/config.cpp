@@ -389,7 +389,7 @@ const std::vector<KeyDef>& keys() {
          j.robot.model = m;
        },
        [](const JobConfig& j) { return quoted(j.robot.model); }},
-      {"robot.calibration", "scan -> robot base: a calib.yaml from `cleanpath calibrate`, or 16 numbers (4x4 row major); null: no robot stage",
+      {"robot.calibration", "scan -> robot base: a calib.yaml from `cleanpath calibrate`, or 16 numbers (4x4 row major, each in [-100000, 100000], translation in mm); null: no robot stage",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          if (n.IsNull()) {
            j.robot.scan_to_robot.reset();
@@ -399,7 +399,7 @@ const std::vector<KeyDef>& keys() {
          }
          if (n.IsSequence()) {
            std::vector<double> m;
-           for (const auto& x : n) m.push_back(as_double(x, c));
+           for (const auto& x : n) m.push_back(number(x, c, {-1e5, 1e5, "mm"}));  // a cell is metres, not 100 m
            try {
              j.robot.scan_to_robot = parse_matrix4(m, c.origin);
            } catch (const Error& e) {

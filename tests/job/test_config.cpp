@@ -209,6 +209,7 @@ TEST(JobConfig, AbsurdValuesAreOutOfRangeNamingKeyValueAndRange) {
            Case{"tool.tcp_mm=[0, 0, -1e300]", "tool.tcp_mm = -1e+300 is out of range [-5000, 5000] mm"},
            Case{"safety.workspace=[0, 0, 0, 1e300, 1, 1]", "safety.workspace = 1e+300 is out of range"},
            Case{"output.zone_mm=0", "output.zone_mm = 0 is out of range"},
+           Case{"robot.calibration=[1, 0, 0, 1e300, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]", "robot.calibration = 1e+300 is out of range"},
            Case{"output.laser_signal=\"a b\"", "is not a signal name"},
        }) {
     JobConfig j;
