@@ -372,9 +372,10 @@ const std::vector<KeyDef>& keys() {
       {"laser.focal_depth_mm", "depth of focus: the surface is cleaned within +- this of the focal point (mm); [0.01, 100] mm",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.focal_depth_mm = number(n, c, {0.01, 100, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.focal_depth_mm); }},
-      {"laser.max_incidence_deg", "largest angle between beam and surface normal that still cleans (degrees); (0, 90) degrees",
+      {"laser.max_incidence_deg", "largest angle between beam and surface normal that still cleans (degrees); [0.1, 89] degrees (closed: "
+       "the printed value, rounded to 1e-9 degrees, stays inside)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         j.plan.process.laser.max_incidence_rad = number(n, c, {0, 90, "degrees", true, true}) * kDeg;
+         j.plan.process.laser.max_incidence_rad = number(n, c, {0.1, 89, "degrees"}) * kDeg;
        },
        [](const JobConfig& j) { return num(std::round(j.plan.process.laser.max_incidence_rad / kDeg * 1e9) / 1e9); }},
       // ---- robot (paper 2.3.1 and section 3) ----
@@ -460,10 +461,10 @@ const std::vector<KeyDef>& keys() {
       {"safety.standoff_tol_mm", "largest focal-point distance from the measured surface at a cleaning target (mm); [0.01, 100] mm",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.standoff_tol_mm = number(n, c, {0.01, 100, "mm"}); },
        [](const JobConfig& j) { return num(j.safety.standoff_tol_mm); }},
-      {"safety.max_incidence_deg", "largest angle between the tool axis and the measured surface normal at a cleaning target (degrees); (0, 90) "
+      {"safety.max_incidence_deg", "largest angle between the tool axis and the measured surface normal at a cleaning target (degrees); [0.1, 89] "
        "degrees",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         j.safety.max_incidence_deg = number(n, c, {0, 90, "degrees", true, true});
+         j.safety.max_incidence_deg = number(n, c, {0.1, 89, "degrees"});
        },
        [](const JobConfig& j) { return num(j.safety.max_incidence_deg); }},
       {"safety.clearance_mm", "smallest distance from the laser head (tool point and body) to any scan point (mm); [0, 1000] mm",

@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
+
+#include <fmt/format.h>
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/job/config.hpp"
@@ -333,4 +336,37 @@ TEST(JobConfig, PrintedJobCarriesACalibrationPathThatLoads) {
     ASSERT_TRUE(j.robot.scan_to_robot);
     EXPECT_DOUBLE_EQ(j.robot.scan_to_robot->translation().x(), 2200);
   }
+}
+
+// The range each key's help text states is the range the loader applies: both ends load (unless a
+// combination refuses them, which then says so) and print + parse back; just outside is refused.
+TEST(JobConfig, DocumentedRangesAreTheCheckedRanges) {
+  int checked = 0;
+  for (const auto& k : job_keys()) {
+    if (k.default_value.empty() || !(std::isdigit(static_cast<unsigned char>(k.default_value[0])) || k.default_value[0] == '-'))
+      continue;
+    const auto open = k.doc.rfind('[');
+    if (open == std::string::npos) continue;
+    double lo = 0, hi = 0;
+    ASSERT_EQ(std::sscanf(k.doc.c_str() + open, "[%lf, %lf]", &lo, &hi), 2) << k.name << ": " << k.doc;
+    for (const double v : {lo, hi}) {
+      JobConfig j;
+      const std::string set = k.name + "=" + fmt::format("{}", v);
+      const std::string e = error_of([&] { apply_override(j, set); });
+      if (!e.empty()) {
+        EXPECT_FALSE(contains(e, "out of range")) << set << " -> " << e;
+        continue;
+      }
+      const std::string yaml = job_to_yaml(j);
+      EXPECT_EQ(job_to_yaml(parse_job(yaml, "printed.yaml")), yaml) << set;
+      ++checked;
+    }
+    const double span = std::max(1.0, hi - lo);
+    for (const double v : {lo - span * 1e-3, hi + span * 1e-3}) {
+      JobConfig j;
+      const std::string set = k.name + "=" + fmt::format("{}", v);
+      EXPECT_TRUE(contains(error_of([&] { apply_override(j, set); }), k.name)) << set;
+    }
+  }
+  EXPECT_GT(checked, 50);
 }

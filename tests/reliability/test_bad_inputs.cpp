@@ -190,7 +190,7 @@ const std::vector<Case> kTable = {
     {"job_chord_tiny.yaml", {"job", "-c", "{in}"}, "plan.chord_tol_mm = 1e-12 is out of range [0.01, 10] mm"},
     {"job_power_zero.yaml", {"job", "-c", "{in}"}, "laser.power_w = 0 is out of range [1, 50000] W"},
     {"job_pulse_huge.yaml", {"job", "-c", "{in}"}, "laser.pulse_ns = 1e+300 is out of range [0.001, 1000000] ns"},
-    {"job_incidence_huge.yaml", {"job", "-c", "{in}"}, "safety.max_incidence_deg = 1e+300 is out of range (0, 90) degrees"},
+    {"job_incidence_huge.yaml", {"job", "-c", "{in}"}, "safety.max_incidence_deg = 1e+300 is out of range [0.1, 89] degrees"},
     {"job_azimuth_huge.yaml", {"job", "-c", "{in}"}, "align.azimuth_ref = 1e+300 is out of range [-1000000, 1000000]"},
     // combinations: each value in range, together absurd, refused naming the keys
     {"job_combo_pixel.yaml", {"job", "-c", "{in}"}, "segment.pixel_mm = 5 is too coarse for a layer/sector step of 10 mm"},
