@@ -182,9 +182,9 @@ const std::vector<KeyDef>& keys() {
       {"preprocess.sor", "statistical outlier removal on/off",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.enabled = as_bool(n, c); },
        [](const JobConfig& j) { return std::string(j.preprocess.sor.enabled ? "true" : "false"); }},
-      {"preprocess.sor_k", "neighbours per point for outlier removal (paper: 50); [1, 1000] (more only costs time: the mean "
-       "distance to 1000 neighbours is already a regional, not a local, measure)",
-       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.k = integer(n, c, 1, 1000); },
+      {"preprocess.sor_k", "neighbours per point for outlier removal (paper: 50); [1, 500] (more only costs time: the mean "
+       "distance to 500 neighbours is already a regional, not a local, measure)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.k = integer(n, c, 1, 500); },
        [](const JobConfig& j) { return num(j.preprocess.sor.k); }},
       {"preprocess.sor_std", "threshold T = mu + sor_std * sigma (paper eq. 4 text: 1); [0, 10] (beyond 10 sigma nothing is removed)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.std_mul = number(n, c, {0, 10}); },

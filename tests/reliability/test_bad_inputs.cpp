@@ -169,7 +169,7 @@ const std::vector<Case> kTable = {
     {"job_regions_beyond_int64.yaml", {"job", "-c", "{in}"}, "robot.regions = -99999999999999999999999 is out of range [0, 36]"},
     {"job_max_regions_1e300.yaml", {"job", "-c", "{in}"}, "robot.max_regions = 1e300 is out of range [1, 36]"},
     {"job_normal_k_huge.yaml", {"job", "-c", "{in}"}, "plan.normal_k = 40000 is out of range [3, 500]"},
-    {"job_sor_k_int_max.yaml", {"job", "-c", "{in}"}, "preprocess.sor_k = 2147483647 is out of range [1, 1000]"},
+    {"job_sor_k_int_max.yaml", {"job", "-c", "{in}"}, "preprocess.sor_k = 2147483647 is out of range [1, 500]"},
     {"job_sor_k_int_max.yaml", {"segment", "-c", "{in}", "geo_plane.xyz", "{out}"}, "preprocess.sor_k = 2147483647"},
     {"job_sor_k_fraction.yaml", {"job", "-c", "{in}"}, "expected an integer, got '2.5'"},
     {"job_min_points_negative.yaml", {"job", "-c", "{in}"}, "segment.min_points = -2147483649 is out of range [1, 100000]"},
