@@ -96,7 +96,7 @@ std::vector<std::string> program_header(const JobResult& r, const JobConfig& job
     header.push_back(fmt::format("{}: {}", r.unscanned_policy == UnscannedPolicy::revolve ? "NOT MEASURED" : "NOT CLEANED",
                                  describe(r.unscanned)));
   if (!r.safety.ok()) {
-    header.push_back(fmt::format("WARNING: written with --force although the safety gate failed: {}", r.safety.summary()));
+    // (The "WARNING: FORCED" line itself comes first in every file: Program::warning.)
     // The first violations (a program of thousands of comment lines helps nobody); all are in plan.json.
     constexpr std::size_t kListed = 50;
     for (std::size_t i = 0; i < r.safety.violations.size() && i < kListed; ++i) {

@@ -160,6 +160,16 @@ struct KeyDef {
 
 const std::vector<KeyDef>& keys() {
   static const std::vector<KeyDef> k = {
+      // ---- scan: the part a robot cell can clean ----
+      {"scan.min_size_mm", "smallest part (mm, the largest side of the scan's bounding box): a scan below it is refused "
+       "before any stage, with the --units that would fit (a part in metres read as mm); [1, 100000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.part_size.min_mm = number(n, c, {1, 100000, "mm"}); },
+       [](const JobConfig& j) { return num(j.part_size.min_mm); }},
+      {"scan.max_size_mm", "largest part (mm, the largest side of the bounding box after outlier removal): refused "
+       "before align, with the --units that would fit (a mm scan read with --units m is 1000 times too large; an "
+       "IRB 6700 reaches 2.6 m, a turntable cell cleans at most ~2 x that); [1, 100000] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.part_size.max_mm = number(n, c, {1, 100000, "mm"}); },
+       [](const JobConfig& j) { return num(j.part_size.max_mm); }},
       // ---- preprocess (paper 2.1.2) ----
       {"preprocess.voxel_mm", "voxel grid leaf size, all axes (mm); 0 disables the voxel filter; 0 or [0.01, 100] mm (a scanner's point "
        "spacing is 0.05-5 mm; a 100 mm leaf leaves a few points on a radome)",
@@ -583,6 +593,11 @@ void check_combinations(const JobConfig& j, const std::string& origin, const std
   const auto bad = [&](const std::string& key, const std::string& what) {
     throw Error(origin, what, Location::at_key(key));
   };
+  if (j.part_size.min_mm >= j.part_size.max_mm) {
+    const std::string k = blame({"scan.min_size_mm", "scan.max_size_mm"});
+    bad(k, fmt::format("scan.min_size_mm = {} mm is not below scan.max_size_mm = {} mm", j.part_size.min_mm,
+                       j.part_size.max_mm));
+  }
   const SegmentParams& s = j.segment;
   const double step = std::min(s.h_mm, s.w_mm) * (1 - s.overlap);
   if (s.pixel_mm > step / 4) {

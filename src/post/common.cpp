@@ -123,6 +123,7 @@ std::string to_ascii(const std::string& s) {
 
 std::vector<std::string> header_lines(const Program& p, bool ascii) {
   std::vector<std::string> out;
+  if (!p.warning.empty()) out.push_back(ascii ? to_ascii(p.warning) : p.warning);  // first, where it is seen
   for (const std::string& h : p.header) {
     std::size_t start = 0;
     while (true) {

@@ -31,6 +31,7 @@ void validate(const Program& p, const std::string& dialect, std::size_t max_iden
 
 /// Header comment lines split at newlines (a comment never spans lines). With `ascii`, bytes past
 /// 7-bit ASCII become '?' ("m²" becomes "m2"): RAPID and KRL files are not UTF-8 on the controller.
+/// (Program::warning first when set.)
 std::vector<std::string> header_lines(const Program& p, bool ascii = false);
 /// `s` in printable ASCII for controller comments: control characters become spaces, each UTF-8
 /// sequence one '?' (superscript two and three keep their digit).

@@ -82,14 +82,16 @@ class Writer {
     // Greedy packing of target blocks into modules of at most max_module_lines lines.
     const std::size_t limit = params_.max_module_lines;
     std::vector<std::vector<Part>> modules(1);
-    std::size_t used = 3;  // MODULE, comment, ENDMODULE
+    // MODULE, comment, ENDMODULE (and the forced mark's line).
+    const std::size_t head = 3 + (p_.warning.empty() ? 0 : 1);
+    std::size_t used = head;
     for (std::size_t r = 0; r < blocks_.size(); ++r) {
       bool part_open = false;
       for (std::size_t i = 0; i < blocks_[r].size(); ++i) {
         const std::size_t cost = 1 + blocks_[r][i].lines.size() + (part_open ? 0 : 2);
         if (used + cost > limit) {
           modules.emplace_back();
-          used = 3;
+          used = head;
           part_open = false;
         }
         if (!part_open) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -14,6 +15,12 @@ namespace cleanpath {
 namespace {
 
 std::size_t lines(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+/// The size the hint says the part would have ("it would measure N mm"), or -1.
+double hinted_mm(const std::string& err) {
+  const auto at = err.find("it would measure ");
+  return at == std::string::npos ? -1 : std::atof(err.c_str() + at + 17);
+}
 
 struct Scans {
   test::TempDir dir;
@@ -38,9 +45,10 @@ TEST(PartSize, MillimetreScanReadAsMetresIsRefusedWithTheUnitsHint) {
     EXPECT_EQ(lines(r.err), 1u) << r.err;
     EXPECT_NE(r.err.find("scan.ply"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("more than scan.max_size_mm"), std::string::npos) << r.err;
-    // Read in mm it measures the true 1200 mm (the ogive's length, its largest side).
+    // Read in mm it measures the ogive's 1200 mm length, its largest side (the sparse sampled tip
+    // ends a few mm short of it).
     EXPECT_NE(r.err.find("--units mm"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("would measure 120"), std::string::npos) << r.err;
+    EXPECT_NEAR(hinted_mm(r.err), 1200, 20) << r.err;
     EXPECT_FALSE(std::filesystem::exists(s.dir / "out" / "plan.json"));
   }
 }
@@ -56,7 +64,7 @@ TEST(PartSize, MetreScanReadAsMillimetresIsRefusedWithTheUnitsHint) {
   EXPECT_EQ(lines(r.err), 1u) << r.err;  // the "looks like metres" warning is folded into the error line
   EXPECT_NE(r.err.find("less than scan.min_size_mm"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--units m"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("would measure 120"), std::string::npos) << r.err;
+  EXPECT_NEAR(hinted_mm(r.err), 1200, 20) << r.err;
   // With the right units it plans.
   const auto ok = test::run_cli({"-q", "plan", m.string(), "--units", "m", "-o", (s.dir / "out_ok").string(),
                                  "--set", "output.formats=[csv]"});

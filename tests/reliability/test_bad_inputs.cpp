@@ -212,7 +212,8 @@ const std::vector<Case> kTable = {
     {"calib_duplicate_matrix.yaml", {"job", "-c", "job_calibration_duplicate.yaml"}, "key 'scan_to_robot' appears twice (lines 1 and 3)"},
     // ---- plan on degenerate geometry ----
     {"geo_plane.xyz", {"plan", "{in}", "-o", "{out}"}, "lie on a plane"},
-    {"geo_identical.xyz", {"plan", "--units", "mm", "{in}", "-o", "{out}"}, "voxel grid left 1 of 500 points"},
+    {"geo_identical.xyz", {"plan", "--units", "mm", "{in}", "-o", "{out}"}, "the part measures 0 mm across, less than scan.min_size_mm"},
+    {"geo_identical.xyz", {"filter", "{in}", "{out}/f.ply"}, "voxel grid left 1 of 500 points"},
     {"ply_garbage.ply", {"plan", "{in}", "-o", "{out}"}, "not a PLY file"},
     // ---- calibration point pairs ----
     {"calib_two_pairs.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "at least 3"},
@@ -230,7 +231,8 @@ const std::vector<Case> kTable = {
     // ---- units and sizes (a warning folds into the one error line), plan.json schemas ----
     {"geo_plane_metres.xyz", {"plan", "{in}", "-o", "{out}"}, "less than scan.min_size_mm = 50 mm"},
     {"geo_plane_metres.xyz", {"plan", "{in}", "-o", "{out}"}, "read it with --units m (after warning:"},
-    {"geo_plane_metres.xyz", {"plan", "{in}", "-o", "{out}", "--set", "scan.min_size_mm=0.1"}, "voxel grid"},
+    {"geo_plane_metres.xyz", {"plan", "{in}", "-o", "{out}", "--set", "scan.min_size_mm=0.1"}, "scan.min_size_mm = 0.1 is out of range [1, 100000] mm"},
+    {"geo_plane.xyz", {"plan", "{in}", "-o", "{out}", "--set", "scan.min_size_mm=3000"}, "scan.min_size_mm = 3000 mm is not below scan.max_size_mm"},
     {"geo_plane.xyz", {"plan", "{in}", "--units", "m", "-o", "{out}"}, "more than scan.max_size_mm = 10000 mm"},
     {"geo_plane.xyz", {"plan", "{in}", "--units", "in", "-o", "{out}", "--set", "scan.max_size_mm=5000"}, "it would measure 290 mm), read it with --units mm"},
     {"geo_tiny_collinear.xyz", {"align", "{in}", "{out}/a.ply"}, "(after warning:"},
