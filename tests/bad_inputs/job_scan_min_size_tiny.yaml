@@ -1,0 +1,2 @@
+scan:
+  min_size_mm: 0.1
