@@ -22,6 +22,8 @@ struct AlignArgs {
 int run_align(const AlignArgs& a) {
   AlignParams params = parse_axis_spec(a.axis);
   if (!a.azimuth_ref.empty()) params.azimuth_ref = parse_direction(a.azimuth_ref, "--azimuth-ref");
+  check_output_is_not_input(a.output, {{a.input, "scan"}});
+  if (!a.report.empty()) check_output_is_not_input(a.report, {{a.input, "scan"}});
   const PointCloud cloud = read_cloud(a.input, to_read_options(a.read));
   Frame frame;
   try {

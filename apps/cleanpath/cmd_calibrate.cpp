@@ -31,6 +31,7 @@ struct CalibrateArgs {
 int run_calibrate(const CalibrateArgs& a) {
   if (!(a.max_rms_mm > 0) || !std::isfinite(a.max_rms_mm)) fail(fmt::format("calibrate: --max-rms must be > 0 mm, got {}", a.max_rms_mm));
   const Units units = parse_units(a.units);
+  if (!a.output.empty()) check_output_is_not_input(a.output, {{a.input, "point pairs file"}});
   const double to_mm = units_to_mm(units);
   std::vector<PointPair> pairs = read_point_pairs(a.input);
   for (PointPair& p : pairs) p.cloud *= to_mm;  // the scan side into mm (the robot side is mm)

@@ -3,6 +3,7 @@
 
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/file.hpp"
 #include "command.hpp"
 
 namespace cleanpath::cli {
@@ -34,6 +35,7 @@ int run_convert(const ConvertArgs& a) {
   const Format of = wo.format ? *wo.format : format_from_extension(a.output);
   // A mesh stays a mesh when the output can hold faces (PLY, STL, OBJ); otherwise it is sampled.
   ro.keep_mesh = of == Format::ply || of == Format::stl || of == Format::obj;
+  check_output_is_not_input(a.output, {{a.input, "scan"}});
   const PointCloud cloud = read_cloud(a.input, ro, &rep);
   if ((of == Format::stl || of == Format::obj) && !cloud.is_mesh())
     fail(a.input, "is a point cloud without faces; it cannot be written as " + format_name(of));

@@ -56,6 +56,14 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 int run_demo(const DemoArgs& a) {
   const JobConfig job = load_job(a.job);
   const fs::path dir = a.out_dir;
+  // The folder is one set of outputs (core/file.hpp OutputSet): the scan, every stage's output and
+  // the plan's replace the previous run's as a whole, on commit at the end. Locked and checked first.
+  std::vector<std::string> names = {"scan.ply",    "scan.truth.json", "calib_pairs.csv", "calib.yaml",
+                                    "filtered.ply", "align.json",      "aligned.ply",     "slices.ply",
+                                    "slices.csv",   "unfolded.png",    "summary.txt"};
+  for (const std::string& n : plan_output_names(job)) names.push_back(n);
+  const OutputFolder folder(dir, names, job_inputs(a.job, job));
+  OutputSet set(dir);
   std::string s;
   auto say = [&](const std::string& line) {
     out(line + "\n");
@@ -66,8 +74,8 @@ int run_demo(const DemoArgs& a) {
   auto t0 = std::chrono::steady_clock::now();
   const SynthParams sp = sample_radome(a);
   const SynthResult scan = synth_radome(sp);
-  write_cloud(dir / "scan.ply", scan.cloud);
-  write_file_atomic(dir / "scan.truth.json", truth_to_json(scan.truth, sp));
+  write_cloud(set.path("scan.ply"), scan.cloud);
+  set.write("scan.truth.json", truth_to_json(scan.truth, sp));
   say(fmt::format("{:<16}{:>9} points  ({} ogive {:.0f} x {:.0f} mm, {} stations, noise {} mm, "
                   "{} outliers, {} holes)  {:.2f} s",
                   "scan", scan.cloud.size(), "tangent", sp.shape.length_mm, sp.shape.diameter_mm, sp.views,
@@ -104,8 +112,8 @@ int run_demo(const DemoArgs& a) {
     // The same acceptance as `cleanpath calibrate` (0.05 mm noise gives an RMS near 0.05 mm).
     if (const CalibrationCheck check = check_calibration(pairs, cal); !check.ok)
       throw Error(dir / "calib_pairs.csv", "the sample cell's calibration is refused: " + check.problem);
-    write_file_atomic(dir / "calib_pairs.csv", csv);
-    write_file_atomic(dir / "calib.yaml", calibration_to_yaml(cal));
+    set.write("calib_pairs.csv", csv);
+    set.write("calib.yaml", calibration_to_yaml(cal));
     run_job.robot.scan_to_robot = cal.scan_to_robot;
     run_job.robot.calibration_source = "calib.yaml";  // beside plan.json (a relative name: same bytes wherever DIR is)
     run_job.robot.calibration_rms_mm = cal.rms_mm;
@@ -175,18 +183,20 @@ int run_demo(const DemoArgs& a) {
   say(fmt::format("{:<16}{}", "safety", r.safety.summary()));
 
   // Every stage's output.
-  write_cloud(dir / "filtered.ply", r.pre.cloud);
-  write_file_atomic(dir / "align.json", frame_to_json(r.frame));
-  write_cloud(dir / "aligned.ply", r.part);
-  write_slices_ply(dir / "slices.ply", r.part, r.slices);
-  write_slices_csv(dir / "slices.csv", r.slices);
-  write_unfolded_png(dir / "unfolded.png", r.part, r.slices);
-  const int code = write_plan_outputs(r, run_job, dir, a.timestamp, false);
+  write_cloud(set.path("filtered.ply"), r.pre.cloud);
+  set.write("align.json", frame_to_json(r.frame));
+  write_cloud(set.path("aligned.ply"), r.part);
+  write_slices_ply(set.path("slices.ply"), r.part, r.slices);
+  write_slices_csv(set.path("slices.csv"), r.slices);
+  write_unfolded_png(set.path("unfolded.png"), r.part, r.slices);
+  const int code = stage_plan_outputs(r, run_job, set, a.timestamp, false);
+  set.write("summary.txt", s);
+  set.commit();
+  print_gate_verdict(r, false);
   out(fmt::format("\noutputs in {}/: scan.ply scan.truth.json calib_pairs.csv calib.yaml filtered.ply align.json "
                   "aligned.ply slices.ply slices.csv unfolded.png plan.json trajectory.csv report.html preview.png "
                   "surface.ply{}\n",
                   dir.string(), code == kExitOk ? " rapid/ krl/ urscript/ csv/" : ""));
-  write_file_atomic(dir / "summary.txt", s);
   return code;
 }
 

@@ -11,6 +11,7 @@
 
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/file.hpp"
 #include "cleanpath/preprocess/preprocess.hpp"
 #include "command.hpp"
 
@@ -72,6 +73,7 @@ int run_filter(const FilterArgs& a) {
     fail("--sor-std: must be a finite number >= 0, got " + fmt::format("{}", p.sor.std_mul));
   validate(p);
   format_from_extension(a.output);  // refuse an unknown output format before any work
+  check_output_is_not_input(a.output, {{a.input, "scan"}});
 
   const auto t0 = Clock::now();
   ReadReport rep;

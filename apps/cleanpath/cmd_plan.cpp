@@ -115,6 +115,15 @@ std::vector<std::string> program_header(const JobResult& r, const JobConfig& job
 /// (programs only with force). Shared with `demo`.
 int write_plan_outputs(const JobResult& r, const JobConfig& job, const std::filesystem::path& dir, bool timestamp,
                        bool force) {
+  OutputSet out(dir);
+  const int code = stage_plan_outputs(r, job, out, timestamp, force);
+  out.commit();
+  print_gate_verdict(r, force);
+  return code;
+}
+
+int stage_plan_outputs(const JobResult& r, const JobConfig& job, OutputSet& out, bool timestamp, bool force) {
+  const std::filesystem::path& dir = out.dir();
   const Verdict verdict = job_verdict(r, force);
   const std::vector<std::string> names = program_target_names(r);
   // Everything is produced (and the programs checked) in memory before anything is written.
@@ -145,14 +154,17 @@ int write_plan_outputs(const JobResult& r, const JobConfig& job, const std::file
   rc.coverage.assign(r.coverage.count.begin(), r.coverage.count.end());
   rc.standoff_mm = r.coverage.standoff_mm;
 
-  OutputSet out(dir);
   out.write("plan.json", pj.dump(1) + "\n");
   out.write("trajectory.csv", trajectory_csv(r));
   report::write_report(out.path("plan.json"), pj, rc);
   for (const auto& [d, files] : programs)
     for (const PostFile& f : files) out.write(std::filesystem::path(d) / f.name, f.content);
-  out.commit();
+  return verdict == Verdict::refused ? kExitUnsafe : kExitOk;
+}
 
+void print_gate_verdict(const JobResult& r, bool force) {
+  const Verdict verdict = job_verdict(r, force);
+  const std::vector<std::string> names = program_target_names(r);
   if (verdict != Verdict::pass) {
     std::string s = fmt::format("safety gate: {}\n", r.safety.summary());
     for (std::size_t i = 0; i < r.safety.violations.size() && i < 10; ++i) {
@@ -164,9 +176,7 @@ int write_plan_outputs(const JobResult& r, const JobConfig& job, const std::file
                                     : "no robot program written, none of an earlier run left in the folder (the report "
                                       "marks the failures; --force writes them anyway)\n";
     std::fputs(s.c_str(), stderr);  // even with -q: the user must know why there is no program
-    return verdict == Verdict::forced ? kExitOk : kExitUnsafe;
   }
-  return kExitOk;
 }
 
 namespace {
@@ -181,6 +191,10 @@ int run_plan(const PlanArgs& a) {
   const JobConfig job = load_job(a.job);
   validate(effective_plan_params(job));
   check_calibration_limit(job);  // before the scan is read (run_pipeline checks it again)
+  // Locked, and nothing in the way of the outputs, before any work (held until after the commit).
+  std::vector<InputFile> inputs = job_inputs(a.job, job);
+  inputs.push_back({a.scan, "scan"});
+  const OutputFolder folder(a.outdir, plan_output_names(job), inputs);
   const PointCloud scan = read_cloud(a.scan, to_read_options(a.read));
   const JobResult r = naming_file(a.scan, [&] { return run_pipeline(scan, job, a.scan); });
   out(metrics_text(r));

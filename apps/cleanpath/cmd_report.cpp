@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/file.hpp"
 #include "cleanpath/core/log.hpp"
 #include "cleanpath/report/html.hpp"
 #include "cleanpath/report/preview.hpp"
@@ -26,6 +27,14 @@ struct ReportArgs {
 int run_report(const ReportArgs& a) {
   namespace fs = std::filesystem;
   const fs::path plan_path = a.plan;
+  {
+    const fs::path dir0 = plan_path.parent_path();
+    const std::vector<InputFile> inputs = {{plan_path, "plan"},
+                                           {a.cloud.empty() ? dir0 / report::kReportCloudFile : fs::path(a.cloud), "surface cloud"}};
+    const fs::path html0 = a.output.empty() ? dir0 / "report.html" : fs::path(a.output);
+    check_output_is_not_input(html0, inputs);
+    if (!a.no_preview) check_output_is_not_input(a.preview.empty() ? html0.parent_path() / "preview.png" : fs::path(a.preview), inputs);
+  }
   const nlohmann::json plan = report::read_plan(plan_path);
   const fs::path dir = plan_path.parent_path();
   const fs::path cloud_path = a.cloud.empty() ? dir / report::kReportCloudFile : fs::path(a.cloud);

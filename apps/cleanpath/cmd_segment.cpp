@@ -32,6 +32,11 @@ int run_segment(const SegmentArgs& a) {
   // Parameters first: a bad value stops before any reading or writing.
   const JobConfig job = load_job(a.job);
   validate(job.segment);
+  // The folder's four outputs are one set (core/file.hpp OutputSet); locked and checked first.
+  const std::filesystem::path dir(a.outdir);
+  std::vector<InputFile> inputs = job_inputs(a.job, job);
+  inputs.push_back({a.input, "scan"});
+  const OutputFolder folder(dir, {"slices.ply", "slices.csv", "unfolded.png", "align.json"}, inputs);
 
   const auto t0 = Clock::now();
   const PointCloud scan = read_cloud(a.input, to_read_options(a.read));
@@ -52,15 +57,15 @@ int run_segment(const SegmentArgs& a) {
   const auto t2 = Clock::now();
 
   // Everything is produced in memory first, so a failure leaves OUTDIR as it was.
-  const std::filesystem::path dir(a.outdir);
   const std::vector<std::uint8_t> png = unfolded_png(part, slices);
   const std::string csv = slices_csv(slices);
   const std::string json = frame_to_json(frame);
-  write_slices_ply(dir / "slices.ply", part, slices);
-  write_file_atomic(dir / "slices.csv", csv);
-  write_file_atomic(dir / "unfolded.png",
-                    std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
-  write_file_atomic(dir / "align.json", json);
+  OutputSet set(dir);
+  write_slices_ply(set.path("slices.ply"), part, slices);
+  set.write("slices.csv", csv);
+  set.write("unfolded.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  set.write("align.json", json);
+  set.commit();
   const auto t3 = Clock::now();
 
   auto sec = [](auto d) { return std::chrono::duration<double>(d).count(); };

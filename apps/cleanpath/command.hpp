@@ -75,12 +75,32 @@ decltype(auto) naming_file(const std::string& file, F&& f) {
   }
 }
 }  // namespace cleanpath::cli
+#include "cleanpath/core/file.hpp"
 #include "cleanpath/job/pipeline.hpp"
 namespace cleanpath::cli {
 /// plan.json, trajectory.csv, report and (safety gate permitting, or force) the robot programs into
 /// dir (cmd_plan.cpp). Returns 0, or kExitUnsafe when the gate failed without force.
 int write_plan_outputs(const JobResult& result, const JobConfig& job, const std::filesystem::path& dir, bool timestamp,
                        bool force);
+/// The same outputs staged into `set` (a caller's set that holds more, e.g. demo's; the caller
+/// commits it and then calls print_gate_verdict). Returns what write_plan_outputs returns.
+int stage_plan_outputs(const JobResult& result, const JobConfig& job, OutputSet& set, bool timestamp, bool force);
+/// The safety gate's failures on stderr (nothing when it passed).
+void print_gate_verdict(const JobResult& result, bool force);
+/// What write_plan_outputs may write into its folder (for OutputFolder: "rapid/" is a folder).
+inline std::vector<std::string> plan_output_names(const JobConfig& job) {
+  std::vector<std::string> n = {"plan.json", "trajectory.csv", "report.html", "preview.png", "surface.ply"};
+  for (const std::string& d : job.output.formats) n.push_back(d + "/");
+  return n;
+}
+/// A job-running command's inputs besides its scan: the job file and the calibration file.
+inline std::vector<InputFile> job_inputs(const JobCli& cli, const JobConfig& job) {
+  std::vector<InputFile> in;
+  if (!cli.file.empty()) in.push_back({cli.file, "job file"});
+  if (!job.robot.calibration_source.empty() && job.robot.calibration_source != "inline")
+    in.push_back({job.robot.calibration_source, "calibration file"});
+  return in;
+}
 
 /// Print to stdout unless -q.
 void out(const std::string& text);

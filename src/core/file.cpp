@@ -1,8 +1,10 @@
 #include "cleanpath/core/file.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -15,6 +17,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <vector>
 
@@ -34,7 +37,8 @@ constexpr std::size_t kMaxPath = 4096;
 // A slot is claimed (free -> writing) before its path is copied in and published (-> ready) after,
 // so neither a second thread nor the signal handler ever sees a half-written path.
 // kReadyDir: a staging folder, removed with its contents.
-enum : int { kFree = 0, kWriting = 1, kReady = 2, kReadyDir = 3 };
+// kReadyEmptyDir: an output folder this run created, removed (rmdir) only when empty.
+enum : int { kFree = 0, kWriting = 1, kReady = 2, kReadyDir = 3, kReadyEmptyDir = 4 };
 struct PendingSlot {
   std::atomic<int> state{kFree};
   char path[kMaxPath];
@@ -96,6 +100,64 @@ void remove_tree_at(int parent_fd, const char* name, int depth) noexcept {
   ::unlinkat(parent_fd, name, AT_REMOVEDIR);
 }
 
+// The inputs of this process (note_input): no output may replace them.
+struct InputId {
+  dev_t dev;
+  ino_t ino;
+  std::string path;
+};
+std::mutex g_inputs_mu;
+std::vector<InputId> g_inputs;
+
+void note_input_stat(const struct stat& st, const fs::path& path) {
+  const std::lock_guard<std::mutex> lock(g_inputs_mu);
+  for (const InputId& i : g_inputs)
+    if (i.dev == st.st_dev && i.ino == st.st_ino) return;
+  g_inputs.push_back({st.st_dev, st.st_ino, path.string()});
+}
+
+/// The recorded input that `path` (following links) is, if any.
+std::optional<std::string> input_at(const fs::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return std::nullopt;
+  const std::lock_guard<std::mutex> lock(g_inputs_mu);
+  for (const InputId& i : g_inputs)
+    if (i.dev == st.st_dev && i.ino == st.st_ino) return i.path;
+  return std::nullopt;
+}
+
+/// `p` with its symbolic links followed (a dangling link: the path it points to). Error for a loop.
+fs::path follow_links(const fs::path& p) {
+  fs::path cur = p;
+  for (int hops = 0; hops < 40; ++hops) {
+    struct stat st {};
+    if (::lstat(cur.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return cur;
+    if (::stat(cur.c_str(), &st) == 0) {
+      // The target exists: its real path (resolves /proc/self/fd/N links to pipes too: those are
+      // not regular files and are opened through the link, see AtomicFile).
+      if (!S_ISREG(st.st_mode)) return cur;
+      std::error_code ec;
+      const fs::path c = fs::canonical(cur, ec);
+      return ec ? cur : c;
+    }
+    std::error_code ec;
+    const fs::path t = fs::read_symlink(cur, ec);
+    if (ec) return cur;
+    cur = t.is_absolute() ? t : cur.parent_path() / t;
+  }
+  fail(p, "too many levels of symbolic links");
+}
+
+const char* special_kind(mode_t m) {
+  if (S_ISDIR(m)) return "a directory";
+  if (S_ISBLK(m)) return "a block device";
+  if (S_ISSOCK(m)) return "a socket";
+  if (S_ISFIFO(m)) return "a FIFO";
+  if (S_ISCHR(m)) return "a character device";
+  if (S_ISLNK(m)) return "a symbolic link";
+  return "not a regular file";
+}
+
 // OutputSet swaps and termination signals (defer_termination_signal).
 enum : int { kIdle = 0, kSwapping = 1, kEnding = 2 };
 std::atomic<int> g_swap_state{kIdle};
@@ -115,6 +177,7 @@ MappedFile::MappedFile(const fs::path& path) : path_(path) {
     ::close(fd);
     fail(path, "is a directory, not a file");
   }
+  note_input_stat(st, path);  // no output of this process may replace it
   size_ = static_cast<std::size_t>(st.st_size);
   if (size_ > 0) {
     void* m = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
@@ -135,11 +198,27 @@ MappedFile::~MappedFile() {
 }
 
 AtomicFile::AtomicFile(const fs::path& destination) : destination_(destination) {
+  target_ = follow_links(destination);
+  if (const auto in = input_at(target_))
+    fail(destination, *in == destination.string() ? "output is an input of this command: refusing to overwrite it"
+                                                  : fmt::format("output is the input '{}': refusing to overwrite it", *in));
+  struct stat st {};
+  if (::stat(target_.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    if (S_ISDIR(st.st_mode)) fail(destination, "is a directory, cannot write a file there");
+    if (!S_ISFIFO(st.st_mode) && !S_ISCHR(st.st_mode))
+      fail(destination, fmt::format("is {}: cleanpath writes regular files, FIFOs and character devices only",
+                                    special_kind(st.st_mode)));
+    // A FIFO or a device (/dev/null, a terminal, a pipe behind /dev/stdout): written through, never
+    // renamed over (that would replace the device node with a file).
+    fd_ = ::open(destination.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+    if (fd_ < 0) fail(destination, "cannot open for writing: " + errno_text());
+    through_ = true;
+    return;
+  }
   std::error_code ec;
-  const fs::path parent = destination.has_parent_path() ? destination.parent_path() : fs::path(".");
+  const fs::path parent = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
   fs::create_directories(parent, ec);
-  if (fs::is_directory(destination, ec)) fail(destination, "is a directory, cannot write a file there");
-  temp_ = parent / fmt_temp_name(destination);
+  temp_ = parent / fmt_temp_name(target_);
   // Registered before it exists: a signal between open() and registration would leave the file.
   slot_ = claim_pending(temp_);
   fd_ = ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
@@ -151,14 +230,15 @@ AtomicFile::AtomicFile(const fs::path& destination) : destination_(destination) 
   }
 }
 
-std::string AtomicFile::fmt_temp_name(const fs::path& destination) {
-  // fmt rather than operator+: GCC 12 at -O3 reports a false -Wrestrict in chained string +.
-  return fmt::format(".{}.tmp-{}-{}", destination.filename().string(), ::getpid(), g_counter.fetch_add(1));
+std::string AtomicFile::fmt_temp_name(const fs::path&) {
+  // Short and of fixed length (at most 35 characters), whatever the destination's name: a
+  // destination name of up to NAME_MAX characters must work (`.NAME.tmp-PID-N` did not above 236).
+  return fmt::format(".cleanpath.tmp-{}-{}", ::getpid(), g_counter.fetch_add(1));
 }
 
 AtomicFile::~AtomicFile() {
   if (fd_ >= 0) ::close(fd_);
-  if (!committed_) ::unlink(temp_.c_str());
+  if (!committed_ && !through_) ::unlink(temp_.c_str());
   release_pending(slot_);
 }
 
@@ -181,7 +261,11 @@ void AtomicFile::commit() {
     fail(destination_, "cannot close: " + errno_text());
   }
   fd_ = -1;
-  if (::rename(temp_.c_str(), destination_.c_str()) != 0)
+  if (through_) {
+    committed_ = true;
+    return;
+  }
+  if (::rename(temp_.c_str(), target_.c_str()) != 0)
     fail(destination_, "cannot rename temporary file into place: " + errno_text());
   committed_ = true;
 }
@@ -192,11 +276,33 @@ void write_file_atomic(const fs::path& destination, std::string_view contents) {
   f.commit();
 }
 
+void note_input(const fs::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) note_input_stat(st, path);
+}
+
+void check_output_is_not_input(const fs::path& output, const std::vector<InputFile>& inputs) {
+  struct stat os {};
+  const bool exists = ::stat(output.c_str(), &os) == 0;
+  for (const InputFile& in : inputs) {
+    if (in.path.empty()) continue;
+    struct stat is {};
+    if (::stat(in.path.c_str(), &is) != 0) continue;
+    note_input_stat(is, in.path);
+    if (exists && os.st_dev == is.st_dev && os.st_ino == is.st_ino)
+      fail(output, in.path == output ? fmt::format("output '{}' is the input {}: refusing to overwrite it", output.string(), in.role)
+                                     : fmt::format("output '{}' is the input {} '{}' (the same file): refusing to overwrite it",
+                                                   output.string(), in.role, in.path.string()));
+  }
+}
+
 void remove_pending_temp_files() noexcept {
   for (auto& slot : g_pending)
     if (slot.state.load() == kReady) ::unlink(slot.path);
   for (auto& slot : g_pending)
     if (slot.state.load() == kReadyDir) remove_tree_at(AT_FDCWD, slot.path, 0);
+  for (auto& slot : g_pending)
+    if (slot.state.load() == kReadyEmptyDir) ::rmdir(slot.path);
 }
 
 bool defer_termination_signal(int sig) noexcept {
@@ -286,7 +392,10 @@ class Swap {
       return;
     }
     const bool sdir = fs::is_directory(ss), ddir = fs::is_directory(ds);
-    if (!sdir && !ddir) {  // a file over a file (or link): replaced, as a plain write would
+    if (struct stat ls {}; !ddir && ::lstat(dst.c_str(), &ls) == 0 && !S_ISREG(ls.st_mode))
+      fail(dst, fmt::format("is {}: an output set writes regular files and does not replace it", special_kind(ls.st_mode)));
+    if (!ddir && input_at(dst)) fail(dst, "output is an input of this run: refusing to overwrite it");
+    if (!sdir && !ddir) {  // a file over a file: replaced, as a plain write would
       journal_.exchange(src, dst, retired(rel));
       return;
     }
@@ -371,8 +480,19 @@ std::set<std::string> read_manifest(const fs::path& file) {
   std::set<std::string> out;
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) return out;
-  const MappedFile f(file);
-  std::string_view v = f.view();
+  std::string text;  // (read here, not mapped: MappedFile would record the manifest as an input)
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return out;
+  char buf[65536];
+  for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) != 0;) {
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  std::string_view v = text;
   while (!v.empty()) {
     const std::size_t nl = v.find('\n');
     const std::string_view line = v.substr(0, nl);
@@ -396,6 +516,96 @@ struct SwapSection {
   }
 };
 }  // namespace
+
+namespace {
+/// The process holding a flock on the file `st` describes, from /proc/locks; 0 when unknown.
+long flock_holder(const struct stat& st) {
+  const int fd = ::open("/proc/locks", O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return 0;
+  std::string text;
+  char buf[8192];
+  for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(n));
+  ::close(fd);
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) nl = text.size();
+    const std::string line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    long pid = 0;
+    unsigned maj = 0, min = 0;
+    unsigned long ino = 0;
+    // "1: FLOCK  ADVISORY  WRITE 1234 08:01:5678 0 EOF" (waiters have "->" after the number).
+    if (line.find("->") != std::string::npos || line.find("FLOCK") == std::string::npos) continue;
+    if (std::sscanf(line.c_str(), "%*d: FLOCK %*s %*s %ld %x:%x:%lu", &pid, &maj, &min, &ino) == 4 &&
+        ino == static_cast<unsigned long>(st.st_ino) && maj == major(st.st_dev) && min == minor(st.st_dev))
+      return pid;
+  }
+  return 0;
+}
+
+const char* entry_kind(mode_t m) { return S_ISREG(m) ? "a file" : special_kind(m); }
+}  // namespace
+
+OutputFolder::OutputFolder(const fs::path& dir, const std::vector<std::string>& names, const std::vector<InputFile>& inputs)
+    : dir_(dir.empty() ? fs::path(".") : dir) {
+  try {
+    struct stat st {};
+    if (::stat(dir_.c_str(), &st) == 0) {
+      if (!S_ISDIR(st.st_mode))
+        fail(dir_, fmt::format("is {}, not a folder: the outputs go into a folder (give a folder, or a name that "
+                               "does not exist yet)", entry_kind(st.st_mode)));
+    } else if (errno == ENOENT || errno == ENOTDIR) {
+      slot_ = claim_pending(dir_, kReadyEmptyDir);  // registered before it exists
+      std::error_code ec;
+      fs::create_directories(dir_, ec);
+      if (ec) fail(dir_, "cannot create the output folder: " + ec.message());
+    } else {
+      fail(dir_, "cannot use the output folder: " + errno_text());
+    }
+    fd_ = ::open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd_ < 0) fail(dir_, "cannot open the output folder: " + errno_text());
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      if (errno != EWOULDBLOCK) fail(dir_, "cannot lock the output folder: " + errno_text());
+      struct stat ds {};
+      const long pid = ::fstat(fd_, &ds) == 0 ? flock_holder(ds) : 0;
+      fail(dir_, fmt::format("is in use by another cleanpath run ({}): wait for it to end or choose another output folder",
+                             pid > 0 ? fmt::format("pid {}", pid) : std::string("pid unknown")));
+    }
+    // What is in the way of the new set, refused now rather than after the work.
+    const std::set<std::string> owned = read_manifest(dir_ / OutputSet::kManifest);
+    for (std::string name : names) {
+      const bool folder = !name.empty() && name.back() == '/';
+      if (folder) name.pop_back();
+      const fs::path p = dir_ / name;
+      struct stat ls {};
+      if (::lstat(p.c_str(), &ls) != 0) continue;
+      if (folder) {
+        if (S_ISDIR(ls.st_mode) || (S_ISREG(ls.st_mode) && owned.count(name))) continue;
+        fail(p, fmt::format("is {} that cleanpath did not write, where the output folder {}/ goes: move it away or "
+                            "choose another output folder", entry_kind(ls.st_mode), name));
+      }
+      if (!S_ISREG(ls.st_mode))
+        fail(p, fmt::format("is {} where the output file {} goes: cleanpath does not replace it (move it away or "
+                            "choose another output folder)", entry_kind(ls.st_mode), name));
+      check_output_is_not_input(p, inputs);
+    }
+    for (const InputFile& in : inputs) note_input(in.path);
+  } catch (...) {
+    release();
+    throw;
+  }
+}
+
+void OutputFolder::release() noexcept {
+  if (slot_ >= 0) ::rmdir(dir_.c_str());  // only when this run created it and leaves it empty
+  release_pending(slot_);
+  slot_ = -1;
+  if (fd_ >= 0) ::close(fd_);  // (releases the lock)
+  fd_ = -1;
+}
+
+OutputFolder::~OutputFolder() { release(); }
 
 OutputSet::OutputSet(const fs::path& dir) : dir_(dir.empty() ? fs::path(".") : dir) {
   std::error_code ec;
@@ -451,7 +661,9 @@ void OutputSet::commit() {
   for (const std::string& f : files) manifest += f + "\n";
   write_file_atomic(stage_ / kManifest, manifest);
 
-  const std::set<std::string> owned = read_manifest(dir_ / kManifest);
+  std::set<std::string> owned = read_manifest(dir_ / kManifest);
+  // A file this run read (e.g. `plan OUT/scan.ply -o OUT`) is not ours to move or remove any more.
+  for (auto it = owned.begin(); it != owned.end();) it = input_at(dir_ / *it) ? owned.erase(it) : std::next(it);
   std::set<std::string> old_top;
   for (const std::string& f : owned) old_top.insert(f.substr(0, f.find('/')));
   std::vector<std::string> top_dirs;  // (decided before the swap moves them)
