@@ -43,6 +43,17 @@ std::vector<std::string> names(const std::map<std::string, std::string>& t) {
   return n;
 }
 
+/// The entries that differ between two trees, by name (gtest would print megabytes of bytes).
+std::string differences(const std::map<std::string, std::string>& a, const std::map<std::string, std::string>& b) {
+  std::string d;
+  for (const auto& [k, v] : a)
+    if (!b.count(k)) d += "only before: " + k + "\n";
+    else if (b.at(k) != v) d += "changed: " + k + "\n";
+  for (const auto& [k, v] : b)
+    if (!a.count(k)) d += "only after: " + k + "\n";
+  return d;
+}
+
 /// A run's outputs without the bytes that vary from run to run (demo's summary.txt has timings).
 std::map<std::string, std::string> stable(std::map<std::string, std::string> t) {
   if (t.count("summary.txt")) t["summary.txt"] = "(timings)";
@@ -112,7 +123,7 @@ TEST(OutputSets, AWriteErrorLeavesThePreviousSetWhole) {
   const std::string err = read_bytes(t / "err");
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   EXPECT_NE(err.find("cannot write"), std::string::npos) << err;
-  EXPECT_EQ(tree(dir), before) << "the previous set changed";
+  EXPECT_EQ(differences(before, tree(dir)), "") << "the previous set changed";
 }
 
 // Before: a file named rapid (not written by cleanpath) was found only after the whole run, at commit.
@@ -181,7 +192,7 @@ TEST(OutputSets, DemoInterruptedAtAnyPointLeavesTheOldSetOrTheNewOne) {
   const auto run_time = Clock::now() - t0;
   ASSERT_EQ(run_cli(demo_args(b, 2)).exit_code, 0);
   const auto old_set = stable(tree(a)), new_set = stable(tree(b));
-  ASSERT_NE(old_set, new_set);
+  ASSERT_TRUE(old_set != new_set);
   ASSERT_EQ(names(old_set), names(new_set));
   int saw_old = 0, saw_new = 0;
   for (const double at : {0.4, 0.8}) {
