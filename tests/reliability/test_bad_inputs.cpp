@@ -169,6 +169,12 @@ const std::vector<Case> kTable = {
     {"calib_mistyped.csv", {"calibrate", "--max-rms", "20", "{in}", "-o", "{out}/calib.yaml"}, "within the limit 20 mm, but 1 pair(s) are off by more than the limit and by more than 3x the median residual 4.32 mm: pair 4 (line 5) is 24.1 mm off"},
     {"calib_rms_over.yaml", {"plan", "-c", "job_calibration_rms_over.yaml", "geo_plane.xyz", "-o", "{out}"}, "RMS residual 8.25 mm"},
     {"job_calibration_rms_over.yaml", {"plan", "-c", "{in}", "geo_plane.xyz", "-o", "{out}"}, "safety.max_calibration_rms_mm = 1 mm"},
+    // ---- outputs ----
+    {"geo_plane.xyz", {"filter", "{in}", "{in}"}, "is the input scan: refusing to overwrite it"},
+    {"geo_plane.xyz", {"convert", "{in}", "{in}"}, "is the input scan: refusing to overwrite it"},
+    {"calib_two_pairs.csv", {"calibrate", "{in}", "-o", "{in}"}, "is the input point pairs file"},
+    {"geo_plane.xyz", {"plan", "{in}", "-o", "{in}"}, "is a file, not a folder"},
+    {"geo_plane.xyz", {"segment", "{in}", "{in}"}, "is a file, not a folder"},
 };
 // clang-format on
 
