@@ -32,7 +32,8 @@ int run_segment(const SegmentArgs& a) {
   // Parameters first: a bad value stops before any reading or writing.
   const JobConfig job = load_job(a.job);
   validate(job.segment);
-  // The folder's four outputs are one set (core/file.hpp OutputSet); locked and checked first.
+  // The folder's four outputs are one set (core/file.hpp OutputSet) that joins what DIR holds;
+  // locked and checked first.
   const std::filesystem::path dir(a.outdir);
   std::vector<InputFile> inputs = job_inputs(a.job, job);
   inputs.push_back({a.input, "scan"});
@@ -60,7 +61,7 @@ int run_segment(const SegmentArgs& a) {
   const std::vector<std::uint8_t> png = unfolded_png(part, slices);
   const std::string csv = slices_csv(slices);
   const std::string json = frame_to_json(frame);
-  OutputSet set(dir);
+  OutputSet set(dir, /*keep_previous=*/true);  // a plan's or demo's outputs in DIR stay
   write_slices_ply(set.path("slices.ply"), part, slices);
   set.write("slices.csv", csv);
   set.write("unfolded.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));

@@ -607,7 +607,8 @@ void OutputFolder::release() noexcept {
 
 OutputFolder::~OutputFolder() { release(); }
 
-OutputSet::OutputSet(const fs::path& dir) : dir_(dir.empty() ? fs::path(".") : dir) {
+OutputSet::OutputSet(const fs::path& dir, bool keep_previous)
+    : dir_(dir.empty() ? fs::path(".") : dir), keep_previous_(keep_previous) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (!fs::is_directory(dir_, ec)) fail(dir_, "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
@@ -657,13 +658,16 @@ void OutputSet::commit() {
     files.insert(rel);
     top.insert(rel.substr(0, rel.find('/')));
   }
-  std::string manifest;
-  for (const std::string& f : files) manifest += f + "\n";
-  write_file_atomic(stage_ / kManifest, manifest);
-
   std::set<std::string> owned = read_manifest(dir_ / kManifest);
   // A file this run read (e.g. `plan OUT/scan.ply -o OUT`) is not ours to move or remove any more.
   for (auto it = owned.begin(); it != owned.end();) it = input_at(dir_ / *it) ? owned.erase(it) : std::next(it);
+  std::set<std::string> listed = files;
+  if (keep_previous_)  // the previous set's files stay, and stay listed (outside a folder this set replaces)
+    for (const std::string& f : owned)
+      if (!top.count(f.substr(0, f.find('/'))) && fs::exists(status_of(dir_ / f))) listed.insert(f);
+  std::string manifest;
+  for (const std::string& f : listed) manifest += f + "\n";
+  write_file_atomic(stage_ / kManifest, manifest);
   std::set<std::string> old_top;
   for (const std::string& f : owned) old_top.insert(f.substr(0, f.find('/')));
   std::vector<std::string> top_dirs;  // (decided before the swap moves them)
@@ -676,7 +680,7 @@ void OutputSet::commit() {
       // Old entries first (programs no longer produced vanish before the new plan appears), then
       // the new set, the manifest last.
       for (const std::string& t : old_top)
-        if (!top.count(t)) swap.retire(t);
+        if (!top.count(t) && !keep_previous_) swap.retire(t);
       for (const std::string& t : top_dirs) swap.place(t);
       for (const std::string& t : top)
         if (!std::count(top_dirs.begin(), top_dirs.end(), t)) swap.place(t);

@@ -178,3 +178,27 @@ TEST(OutputSet, SignalTimeCleanupRemovesTheStagingFolder) {
 
 }  // namespace
 }  // namespace cleanpath
+
+namespace cleanpath {
+namespace {
+// keep_previous (segment's outputs joining a plan's folder): the other files of the previous set
+// stay and stay listed, so a later full set still replaces them.
+TEST(OutputSet, KeepPreviousAddsToTheSetWithoutRemovingTheRest) {
+  test::TempDir t;
+  const fs::path dir = t / "out";
+  commit_set(dir, {{"plan.json", "1"}, {"rapid/cleanpath.mod", "m"}, {"slices.csv", "old"}});
+  {
+    OutputSet set(dir, /*keep_previous=*/true);
+    set.write("slices.csv", "new");
+    set.write("align.json", "{}");
+    set.commit();
+  }
+  EXPECT_EQ(tree(dir), (std::vector<std::string>{".cleanpath-outputs", "align.json", "plan.json", "rapid/cleanpath.mod",
+                                                 "slices.csv"}));
+  EXPECT_EQ(test::read_bytes(dir / "slices.csv"), "new");
+  EXPECT_EQ(test::read_bytes(dir / ".cleanpath-outputs"), "align.json\nplan.json\nrapid/cleanpath.mod\nslices.csv\n");
+  commit_set(dir, {{"plan.json", "2"}});
+  EXPECT_EQ(tree(dir), (std::vector<std::string>{".cleanpath-outputs", "plan.json"}));
+}
+}  // namespace
+}  // namespace cleanpath

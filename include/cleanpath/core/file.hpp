@@ -168,8 +168,10 @@ bool defer_termination_signal(int sig) noexcept;
 class OutputSet {
  public:
   /// Creates DIR when missing and the staging folder inside it. Removes staging folders that
-  /// runs killed with SIGKILL left behind (their process is gone).
-  explicit OutputSet(const std::filesystem::path& dir);
+  /// runs killed with SIGKILL left behind (their process is gone). With `keep_previous` the
+  /// previous set's files that this one does not write stay (and stay in the manifest): for a
+  /// command whose few outputs join a folder another command's set lives in (`segment`).
+  explicit OutputSet(const std::filesystem::path& dir, bool keep_previous = false);
   /// Without commit(): removes the staging folder and its contents; DIR is untouched.
   ~OutputSet();
   OutputSet(const OutputSet&) = delete;
@@ -195,6 +197,7 @@ class OutputSet {
   std::filesystem::path stage_;
   int slot_ = -1;
   bool committed_ = false;
+  bool keep_previous_ = false;
 };
 
 }  // namespace cleanpath
