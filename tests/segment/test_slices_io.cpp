@@ -135,7 +135,7 @@ TEST(SegmentCli, WritesTheFourFiles) {
   const auto r = test::run_cli({"segment", f.in.string(), f.out.string(), "--assume-aligned"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(f.outputs(),
-            (std::vector<std::string>{"align.json", "slices.csv", "slices.ply", "unfolded.png"}));
+            (std::vector<std::string>{".cleanpath-outputs", "align.json", "slices.csv", "slices.ply", "unfolded.png"}));
   EXPECT_EQ(test::read_bytes(f.out / "slices.csv"), slices_csv(small_slices()));
   EXPECT_NE(test::read_bytes(f.out / "align.json").find("assumed"), std::string::npos);
   EXPECT_NE(r.out.find("slices"), std::string::npos);
@@ -150,7 +150,7 @@ TEST(SegmentCli, AlignsFirstWithoutAssumeAligned) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string json = test::read_bytes(f.out / "align.json");
   EXPECT_NE(json.find("\"method\""), std::string::npos) << json;
-  EXPECT_EQ(f.outputs().size(), 4u);
+  EXPECT_EQ(f.outputs().size(), 5u);  // (and the set's manifest)
 }
 
 TEST(SegmentCli, SetOverridesSegmentKeys) {
