@@ -240,6 +240,12 @@ const std::vector<Case> kTable = {
     {"plan_schema_999.json", {"report", "{in}", "-o", "{out}/r.html"}, "schema_version 999 is not 1"},
     {"plan_schema_text.json", {"report", "{in}", "-o", "{out}/r.html"}, "schema_version \"1\" is not 1"},
     {"plan_format_other.json", {"report", "{in}", "-o", "{out}/r.html"}, "format \"noether-toolpath\""},
+    // ---- outputs ----
+    {"geo_plane.xyz", {"filter", "{in}", "{in}"}, "is the input scan: refusing to overwrite it"},
+    {"geo_plane.xyz", {"convert", "{in}", "{in}"}, "is the input scan: refusing to overwrite it"},
+    {"calib_two_pairs.csv", {"calibrate", "{in}", "-o", "{in}"}, "is the input point pairs file"},
+    {"geo_plane.xyz", {"plan", "{in}", "-o", "{in}"}, "is a file, not a folder"},
+    {"geo_plane.xyz", {"segment", "{in}", "{in}"}, "is a file, not a folder"},
 };
 // clang-format on
 
