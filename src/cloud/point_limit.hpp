@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string_view>
 
 #include "cleanpath/core/error.hpp"
@@ -20,6 +21,16 @@ inline void check_point_limit(const std::filesystem::path& file, std::uint64_t c
                      "machine has the memory)",
                      what, count, things, max_points),
          std::move(where));
+}
+
+/// The most bytes a reader takes from a pipe or device (MappedFile's max_stream_bytes), which has
+/// no size to check a header against: 1 KiB per point of the limit (an ASCII STL facet, the
+/// largest record of the supported formats, is about 250 bytes; PLY/PCD records with many
+/// properties fit too) plus 1 MiB for headers.
+inline std::uint64_t stream_byte_limit(std::uint64_t max_points) {
+  constexpr std::uint64_t kPerPoint = 1024, kHeaders = std::uint64_t{1} << 20;
+  constexpr std::uint64_t kMax = std::numeric_limits<std::uint64_t>::max();
+  return max_points > (kMax - kHeaders) / kPerPoint ? kMax : max_points * kPerPoint + kHeaders;
 }
 
 }  // namespace cleanpath

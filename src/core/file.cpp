@@ -102,7 +102,7 @@ std::atomic<int> g_swap_state{kIdle};
 std::atomic<int> g_deferred_signal{0};
 }  // namespace
 
-MappedFile::MappedFile(const fs::path& path) : path_(path) {
+MappedFile::MappedFile(const fs::path& path, std::uint64_t max_stream_bytes) : path_(path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) fail(path, "cannot open: " + errno_text());
   struct stat st {};
@@ -114,6 +114,52 @@ MappedFile::MappedFile(const fs::path& path) : path_(path) {
   if (S_ISDIR(st.st_mode)) {
     ::close(fd);
     fail(path, "is a directory, not a file");
+  }
+  if (!S_ISREG(st.st_mode)) {
+    // A FIFO, a pipe (/dev/stdin), a character device: no size to map. Read it to its end into
+    // anonymous memory, grown by mremap, so that the destructor's munmap frees it as it frees a
+    // file's mapping.
+    std::size_t cap = std::size_t{1} << 16, n = 0;
+    void* m = ::mmap(nullptr, cap, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (m == MAP_FAILED) {
+      const std::string why = errno_text();
+      ::close(fd);
+      fail(path, "cannot read: " + why);
+    }
+    const auto give_up = [&](const std::string& why) {
+      ::munmap(m, cap);
+      ::close(fd);
+      fail(path, why);
+    };
+    for (;;) {
+      if (n == cap) {
+        void* grown = ::mremap(m, cap, 2 * cap, MREMAP_MAYMOVE);
+        if (grown == MAP_FAILED) give_up(fmt::format("cannot read past {} bytes: {}", n, errno_text()));
+        m = grown;
+        cap *= 2;
+      }
+      const ssize_t r = ::read(fd, static_cast<char*>(m) + n, cap - n);
+      if (r < 0) {
+        if (errno == EINTR) continue;
+        give_up("cannot read: " + errno_text());
+      }
+      if (r == 0) break;
+      n += static_cast<std::size_t>(r);
+      if (n > max_stream_bytes)
+        give_up(fmt::format("not a regular file, and it sends more than {} bytes, the most read from a pipe "
+                            "or device for this input's point limit (--max-points)",
+                            max_stream_bytes));
+    }
+    ::close(fd);
+    const std::size_t page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+    const std::size_t used = (n + page - 1) / page * page;
+    if (used < cap) ::munmap(static_cast<char*>(m) + used, cap - used);  // keep what the destructor frees
+    if (n == 0) return;                                                   // empty: nothing mapped
+    ::mprotect(m, n, PROT_READ);
+    map_ = m;
+    data_ = static_cast<const char*>(m);
+    size_ = n;
+    return;
   }
   size_ = static_cast<std::size_t>(st.st_size);
   if (size_ > 0) {

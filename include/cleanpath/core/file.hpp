@@ -1,12 +1,15 @@
 #pragma once
 // Whole-file input and atomic output.
 //
-// Input: MappedFile maps a file read-only (page-cache speed, no copy). Output: AtomicFile writes to
+// Input: MappedFile maps a file read-only (page-cache speed, no copy); a FIFO, pipe or device is
+// read into memory instead. Output: AtomicFile writes to
 // a temporary name in the destination's directory and renames it over the destination on
 // commit(); a failed or interrupted run leaves any previous output intact and no half-written file.
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <span>
 #include <string>
 #include <string_view>
@@ -15,8 +18,12 @@ namespace cleanpath {
 
 class MappedFile {
  public:
-  /// Maps `path`; throws Error naming the file when it cannot be opened or is a directory.
-  explicit MappedFile(const std::filesystem::path& path);
+  /// Maps `path`; throws Error naming the file when it cannot be opened or is a directory. A path
+  /// that is not a regular file (a FIFO, /dev/stdin from a pipe, a character device) has no size
+  /// to map: it is read to its end into memory, and an Error once more than `max_stream_bytes`
+  /// arrive (the readers derive the bound from their point limit, see cloud/io.hpp).
+  explicit MappedFile(const std::filesystem::path& path,
+                      std::uint64_t max_stream_bytes = std::numeric_limits<std::uint64_t>::max());
   ~MappedFile();
   MappedFile(const MappedFile&) = delete;
   MappedFile& operator=(const MappedFile&) = delete;
