@@ -49,11 +49,6 @@ bool iequals(std::string_view a, std::string_view b) {
   return true;
 }
 
-std::string shorten(std::string_view tok) {
-  if (tok.size() <= 40) return std::string(tok);
-  return std::string(tok.substr(0, 40)) + "...";
-}
-
 std::uint32_t load_u32_le(const unsigned char* p) {
   return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
          static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
@@ -179,7 +174,7 @@ PointCloud read_stl_ascii(const fs::path& path, std::string_view text, std::uint
     if (tok.empty())
       fail(path, std::string("unexpected end of file ") + what + " (truncated?)", Location::line(lx.line()));
     if (!iequals(tok, want))
-      fail(path, std::string("expected '") + want + "' " + what + ", found '" + shorten(tok) + "'",
+      fail(path, std::string("expected '") + want + "' " + what + ", found " + quote(tok, 40),
            Location::line(lx.line()));
   };
   auto number = [&](const char* what) {
@@ -188,7 +183,7 @@ PointCloud read_stl_ascii(const fs::path& path, std::string_view text, std::uint
     if (tok.empty())
       fail(path, std::string("unexpected end of file in ") + what + " (truncated?)", Location::line(lx.line()));
     if (!textnum::parse_float(tok, v))
-      fail(path, "bad number '" + shorten(tok) + "' in " + what, Location::line(lx.line()));
+      fail(path, "bad number " + quote(tok, 40) + " in " + what, Location::line(lx.line()));
     return v;
   };
 
@@ -264,7 +259,7 @@ void check_writable_mesh(const fs::path& path, const PointCloud& mesh, const cha
 }  // namespace
 
 PointCloud read_stl(const fs::path& path, ReadReport* report, std::uint64_t max_points) {
-  const MappedFile file(path);
+  const MappedFile file(path, stream_byte_limit(max_points));
   const auto bytes = file.bytes();
   const std::uint64_t size = bytes.size();
   std::uint32_t n = 0;
@@ -356,7 +351,7 @@ void write_stl(const fs::path& path, const PointCloud& mesh, Encoding encoding) 
 }
 
 PointCloud read_obj(const fs::path& path, ReadReport* report, std::uint64_t max_points) {
-  const MappedFile file(path);
+  const MappedFile file(path, stream_byte_limit(max_points));
   const std::string_view text = file.view();
   if (text.empty()) fail(path, "empty file (0 bytes), not an OBJ mesh");
   PointCloud mesh;
@@ -391,7 +386,7 @@ PointCloud read_obj(const fs::path& path, ReadReport* report, std::uint64_t max_
       const std::size_t nv = std::min<std::size_t>(tok.size() - 1, 6);
       for (std::size_t k = 0; k < nv; ++k)
         if (!textnum::parse_float(tok[k + 1], val[k]))
-          fail(path, "bad number '" + shorten(tok[k + 1]) + "' in a vertex", Location::line(ln));
+          fail(path, "bad number " + quote(tok[k + 1], 40) + " in a vertex", Location::line(ln));
       mesh.positions.emplace_back(val[0], val[1], val[2]);
       Rgb c;
       if (nv == 6) {
@@ -401,7 +396,7 @@ PointCloud read_obj(const fs::path& path, ReadReport* report, std::uint64_t max_
         for (int k = 0; k < 3; ++k) {
           const float v = unit ? val[3 + k] * 255.0f : val[3 + k];
           if (!(v >= 0.0f && v <= 255.0f))
-            fail(path, "vertex colour '" + shorten(tok[4 + k]) + "' outside 0..1 (or 0..255)",
+            fail(path, "vertex colour " + quote(tok[4 + k], 40) + " outside 0..1 (or 0..255)",
                  Location::line(ln));
           *ch[k] = static_cast<std::uint8_t>(std::lround(v));
         }
@@ -422,7 +417,7 @@ PointCloud read_obj(const fs::path& path, ReadReport* report, std::uint64_t max_
         const std::size_t slash = ref.find('/');
         long long idx = 0;
         if (!textnum::parse_int(ref.substr(0, slash), idx))
-          fail(path, "bad vertex reference '" + shorten(ref) + "' in a face", Location::line(ln));
+          fail(path, "bad vertex reference " + quote(ref, 40) + " in a face", Location::line(ln));
         if (slash != std::string_view::npos) {  // v/vt, v//vn, v/vt/vn: check the forms, ignore the values
           const std::string_view rest = ref.substr(slash + 1);
           const std::size_t s2 = rest.find('/');
@@ -432,7 +427,7 @@ PointCloud read_obj(const fs::path& path, ReadReport* report, std::uint64_t max_
           if ((!vt.empty() && !textnum::parse_int(vt, dummy)) ||
               (s2 != std::string_view::npos && !textnum::parse_int(vn, dummy)) ||
               (vt.empty() && s2 == std::string_view::npos))
-            fail(path, "bad vertex reference '" + shorten(ref) + "' in a face", Location::line(ln));
+            fail(path, "bad vertex reference " + quote(ref, 40) + " in a face", Location::line(ln));
         }
         const long long v0 = idx > 0 ? idx - 1 : nv + idx;  // negative: relative to the last vertex
         if (idx == 0 || v0 < 0 || v0 >= nv)

@@ -87,12 +87,13 @@ std::vector<std::string_view> words(std::string_view line) {
   return out;
 }
 
-std::string shown(std::string_view s) {
-  // Keep messages one printable line even when the "header" is binary garbage.
-  std::string out;
-  for (char c : s.substr(0, 60)) out += (static_cast<unsigned char>(c) >= 32 && c != 127) ? c : '?';
-  if (s.size() > 60) out += "...";
-  return out;
+/// Element and property names reach messages and `cleanpath info`: nothing quote() would escape
+/// (control characters, bytes that are not UTF-8) in them.
+void check_name(const std::filesystem::path& file, const char* what, std::string_view name, Location here) {
+  const std::string q = quote(name, name.size());
+  if (q.size() != name.size() + 2 || q.compare(1, name.size(), name) != 0)
+    fail(file, std::string(what) + " name " + quote(name) + " contains a control character or is not UTF-8",
+         here);
 }
 
 }  // namespace
@@ -132,8 +133,7 @@ Header parse_header(const std::filesystem::path& file, std::string_view bytes) {
       if (have_format) fail(file, "second format line in the PLY header", here);
       if (w.size() != 3)
         fail(file,
-             "bad format line '" + shown(line) +
-                 "' (expected 'format ascii|binary_little_endian|binary_big_endian 1.0')",
+             "bad format line " + quote(line) + " (expected 'format ascii|binary_little_endian|binary_big_endian 1.0')",
              here);
       if (w[1] == "ascii")
         h.encoding = Encoding::ascii;
@@ -143,25 +143,25 @@ Header parse_header(const std::filesystem::path& file, std::string_view bytes) {
         h.encoding = Encoding::binary_big_endian;
       else
         fail(file,
-             "unknown PLY format '" + shown(w[1]) +
-                 "' (expected ascii, binary_little_endian or binary_big_endian)",
+             "unknown PLY format " + quote(w[1]) + " (expected ascii, binary_little_endian or binary_big_endian)",
              here);
-      if (w[2] != "1.0") fail(file, "unsupported PLY version '" + shown(w[2]) + "' (expected 1.0)", here);
+      if (w[2] != "1.0") fail(file, "unsupported PLY version " + quote(w[2]) + " (expected 1.0)", here);
       have_format = true;
       continue;
     }
     if (!have_format) fail(file, "the PLY header must give its format line right after \"ply\"", here);
     if (key == "element") {
       if (w.size() != 3)
-        fail(file, "bad element line '" + shown(line) + "' (expected 'element NAME COUNT')", here);
+        fail(file, "bad element line " + quote(line) + " (expected 'element NAME COUNT')", here);
       Element e;
+      check_name(file, "element", w[1], here);
       e.name = std::string(w[1]);
       e.line = line_no;
       const auto cs = w[2];
       const auto r = std::from_chars(cs.data(), cs.data() + cs.size(), e.count);
       if (r.ec != std::errc{} || r.ptr != cs.data() + cs.size() || e.count > (std::uint64_t{1} << 63))
         fail(file,
-             "bad count '" + shown(cs) + "' for element " + e.name + " (expected a non-negative integer)",
+             "bad count " + quote(cs) + " for element " + e.name + " (expected a non-negative integer)",
              here);
       for (const auto& other : h.elements)
         if (other.name == e.name) fail(file, "element " + e.name + " declared twice", here);
@@ -175,27 +175,27 @@ Header parse_header(const std::filesystem::path& file, std::string_view bytes) {
       if (w.size() >= 2 && w[1] == "list") {
         if (w.size() != 5)
           fail(file,
-               "bad list property line '" + shown(line) +
-                   "' (expected 'property list COUNT_TYPE ITEM_TYPE NAME')",
+               "bad list property line " + quote(line) + " (expected 'property list COUNT_TYPE ITEM_TYPE NAME')",
                here);
         const auto ct = parse_scalar(w[2]);
-        if (!ct) fail(file, "unknown property type '" + shown(w[2]) + "'", here);
+        if (!ct) fail(file, "unknown property type " + quote(w[2]), here);
         if (!is_integer(*ct))
-          fail(file, "list count type must be an integer type, not '" + std::string(w[2]) + "'", here);
+          fail(file, "list count type must be an integer type, not " + quote(w[2]), here);
         const auto it = parse_scalar(w[3]);
-        if (!it) fail(file, "unknown property type '" + shown(w[3]) + "'", here);
+        if (!it) fail(file, "unknown property type " + quote(w[3]), here);
         p.is_list = true;
         p.count_type = *ct;
         p.type = *it;
         p.name = std::string(w[4]);
       } else {
         if (w.size() != 3)
-          fail(file, "bad property line '" + shown(line) + "' (expected 'property TYPE NAME')", here);
+          fail(file, "bad property line " + quote(line) + " (expected 'property TYPE NAME')", here);
         const auto t = parse_scalar(w[1]);
-        if (!t) fail(file, "unknown property type '" + shown(w[1]) + "'", here);
+        if (!t) fail(file, "unknown property type " + quote(w[1]), here);
         p.type = *t;
         p.name = std::string(w[2]);
       }
+      check_name(file, "property", p.name, here);
       if (e.find(p.name) >= 0)
         fail(file, "property " + p.name + " declared twice in element " + e.name, here);
       e.properties.push_back(std::move(p));
@@ -205,7 +205,7 @@ Header parse_header(const std::filesystem::path& file, std::string_view bytes) {
       have_end = true;
       break;
     }
-    fail(file, "unexpected line in the PLY header: '" + shown(line) + "'", here);
+    fail(file, "unexpected line in the PLY header: " + quote(line), here);
   }
   if (!have_format) fail(file, "missing format line in the PLY header", Location::line(line_no + 1));
   if (!have_end) fail(file, "missing end_header: the PLY header never ends", Location::line(line_no + 1));

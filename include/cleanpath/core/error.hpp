@@ -46,4 +46,12 @@ class Error : public std::runtime_error {
 /// Throw an Error not tied to a file.
 [[noreturn]] void fail(const std::string& message);
 
+/// `text` (file content: a token, a header line) in single quotes, safe to print in a message:
+/// control characters, DEL, C1 controls and bytes that are not UTF-8 are escaped (\n \r \t, otherwise
+/// \xHH: NUL is \x00), so nothing from a file reaches the terminal as a control sequence and a NUL
+/// cannot cut a message short. Valid UTF-8 is kept. More than `max_bytes` bytes of `text` are cut
+/// (at a character boundary) and marked with "...". Every message that quotes file content uses it.
+/// (Not named `quoted`: with a std::string argument, argument-dependent lookup picks std::quoted.)
+std::string quote(std::string_view text, std::size_t max_bytes = 60);
+
 }  // namespace cleanpath
