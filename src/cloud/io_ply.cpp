@@ -8,7 +8,9 @@
 // float/double taken as 0..1 and scaled to 0..255, other integer types clamped to 0..255.
 // Faces: the "face" element's vertex_indices (or vertex_index) list; polygons are fan-triangulated,
 // lists of fewer than 3 indices are skipped, an index outside the vertex element is an error.
-// Any other element (edge, material, range_grid, ...) is walked past, lists included. Points with
+// Any other element (edge, material, range_grid, ...) is walked past, lists included. In ascii,
+// every record is one line: a line with more or fewer values than the header (and, for lists,
+// the list counts) make is an error (blank lines between records are skipped). Points with
 // a NaN/Inf coordinate are dropped (and faces touching them). Binary vertex records of fixed size
 // are decoded in parallel over fixed chunks (memcpy fast path for x y z float32 native order).
 // Trailing bytes after the last element are ignored.
@@ -607,36 +609,79 @@ struct Reader {
   const char* end = nullptr;
   std::uint64_t line = 0;
 
-  /// The next whitespace-separated token, or empty at end of file.
-  std::string_view token() {
+  // A record is one line (PLY 1.0 ascii): it starts on a new line (blank lines between records
+  // are skipped) and its values must end that line. The values are counted while tokenizing, so
+  // a line with a value too many or too few is an error naming both counts instead of shifting
+  // every later record by one value.
+  std::uint64_t values = 0;         ///< values read of the current record
+  std::uint64_t expected = 0;       ///< values it needs as far as known (lists add their items)
+  std::uint64_t lists_pending = 0;  ///< its list counts not read yet (expected is then a minimum)
+
+  static bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+  /// Moves to the first value of the next record of `e`, past blank lines.
+  void begin_record(const ply::Element& e) {
     const std::uint64_t before = line;
     while (cur < end && is_ws(*cur)) {
       if (*cur == '\n') ++line;
       ++cur;
     }
-    const char* b = cur;
-    while (cur < end && !is_ws(*cur)) ++cur;
-    if (cur == b) line = before;  // at end of file: report the last line with data
-    return {b, static_cast<std::size_t>(cur - b)};
+    if (cur == end) line = before;  // at end of file: report the last line with data
+    values = 0;
+    expected = e.properties.size();
+    lists_pending = 0;
+    for (const auto& p : e.properties) lists_pending += p.is_list;
   }
 
+  /// After the last value of record `r`: nothing but blanks may follow on its line.
+  void end_record(const ply::Element& e, std::uint64_t r) {
+    while (cur < end && is_blank(*cur)) ++cur;
+    if (cur == end || *cur == '\n') return;
+    std::uint64_t more = 0;
+    for (const char* q = cur; q < end && *q != '\n';) {
+      while (q < end && is_blank(*q)) ++q;
+      if (q == end || *q == '\n') break;
+      ++more;
+      while (q < end && !is_ws(*q)) ++q;
+    }
+    wrong_count(e, r, values + more);
+  }
+
+  [[noreturn]] void wrong_count(const ply::Element& e, std::uint64_t r, std::uint64_t found) const {
+    if (!e.has_lists())
+      fail(file,
+           fmt::format("line {} has {} values, the header declares {} per {} ({} {})", line, found, expected,
+                       e.name, e.name, r),
+           Location::line(line));
+    fail(file,
+         fmt::format("line {} has {} values, {} {} needs {}{} (its list counts included)", line, found, e.name, r,
+                     lists_pending ? "at least " : "", expected),
+         Location::line(line));
+  }
+
+  /// The next value of the current record, on its line.
   std::string_view need_token(const ply::Element& e, std::uint64_t r, const ply::Property& p) {
-    const auto t = token();
-    if (t.empty())
+    while (cur < end && is_blank(*cur)) ++cur;
+    const char* b = cur;
+    while (cur < end && !is_ws(*cur)) ++cur;
+    if (cur == b) {
+      // The line ends early. Only blanks to the end of the file: the file was cut short.
+      const char* q = cur;
+      while (q < end && is_ws(*q)) ++q;
+      if (q < end) wrong_count(e, r, values);
       fail(file,
            fmt::format("truncated: the file ends inside {} {} (property {}; the header declares {})", e.name,
                        r, p.name, e.count),
            Location::line(line));
-    return t;
+    }
+    ++values;
+    return {b, static_cast<std::size_t>(cur - b)};
   }
 
   [[noreturn]] void bad_number(std::string_view t, const ply::Element& e, std::uint64_t r,
                                const ply::Property& p, const char* expected) const {
-    std::string shown(t.substr(0, 40));
-    for (auto& c : shown)
-      if (static_cast<unsigned char>(c) < 32 || c == 127) c = '?';
     fail(file,
-         fmt::format("bad number '{}' in {} {} (property {}, expected {})", shown, e.name, r, p.name,
+         fmt::format("bad number {} in {} {} (property {}, expected {})", quote(t, 40), e.name, r, p.name,
                      expected),
          Location::line(line));
   }
@@ -672,6 +717,7 @@ struct Reader {
 
   std::int64_t list_count(const ply::Element& e, std::uint64_t r, const ply::Property& p) {
     const std::int64_t n = integer(need_token(e, r, p), e, r, p);
+    --lists_pending;
     if (n < 0)
       fail(file, fmt::format("negative list count {} in {} {} (property {})", n, e.name, r, p.name),
            Location::line(line));
@@ -681,6 +727,7 @@ struct Reader {
                "truncated or corrupt: list count {} in {} {} (property {}) overruns the file ({} bytes left)",
                n, e.name, r, p.name, end - cur),
            Location::line(line));
+    expected += static_cast<std::uint64_t>(n);
     return n;
   }
 
@@ -700,7 +747,9 @@ struct Reader {
         cloud.faces.reserve(std::min<std::size_t>(e.count, static_cast<std::size_t>(end - cur) / 8));
       }
       vals.assign(e.properties.size(), 0.0);
+      if (e.properties.empty()) continue;  // records of no values take no line
       for (std::uint64_t r = 0; r < e.count; ++r) {
+        begin_record(e);
         for (std::size_t i = 0; i < e.properties.size(); ++i) {
           const auto& p = e.properties[i];
           if (!p.is_list) {
@@ -722,6 +771,7 @@ struct Reader {
           }
           if (indices) add_polygon(idx.data(), idx.size());
         }
+        end_record(e, r);
         if (is_vertex) store_vertex(vals, r);
       }
     }
@@ -885,7 +935,7 @@ void write_ascii(AtomicFile& f, const PointCloud& c) {
 }  // namespace
 
 PointCloud read_ply(const fs::path& path, ReadReport* report, std::uint64_t max_points) {
-  const MappedFile mf(path);
+  const MappedFile mf(path, stream_byte_limit(max_points));
   Reader rd(path, mf.view());
   rd.max_points = max_points;
   rd.read_header();

@@ -639,7 +639,12 @@ TEST(PlyCli, InfoOnTruncatedFileExits2WithOneLine) {
 
 TEST(PlyCli, ConvertRoundTripsAndAFailedConvertLeavesNothing) {
   test::TempDir dir;
-  const PointCloud c = awkward_mesh();
+  PointCloud c = awkward_mesh();
+  // read_cloud refuses coordinates whose float spacing exceeds 0.5 mm (issue 15): the awkward
+  // small values stay, the large ones (float max and lowest, 1234567.9) become +-1e5 mm (no warning).
+  for (auto& p : c.positions)
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(p[k]) > 1e5f) p[k] = std::copysign(1e5f, p[k]);
   write_ply(dir / "good.ply", c, Encoding::binary_big_endian);
   for (const char* enc : {"ascii", "binary", "binary_big_endian"}) {
     const auto r = test::run_cli({"-q", "convert", (dir / "good.ply").string(), (dir / "out.ply").string(),
@@ -662,4 +667,83 @@ TEST(PlyCli, ConvertRoundTripsAndAFailedConvertLeavesNothing) {
   EXPECT_TRUE(contains(r.err, "PLY has no compressed encoding")) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_TRUE(out.entries().empty());
+}
+
+// ---- issue 15: ascii records are lines; file content in messages is escaped --------------------
+
+TEST(Ply, AsciiLineWithMoreOrFewerValuesThanTheHeaderIsAnErrorNotAShift) {
+  // Read as a token stream, a 4th value on one line became the next vertex's x and every later
+  // vertex shifted by one value, silently (the last values were then "trailing bytes").
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                           "property float z\n";
+  const std::string vhead = head + "end_header\n";  // data from line 8
+  const std::string fhead = head + "element face 2\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string verts = "0 0 0\n1 0 0\n1 1 0\n0 1 0\n";  // lines 10-13 after fhead
+  const std::vector<BadCase> cases = {
+      {"four_values", vhead + "1 2 3\n4 5 6 7\n8 9 10\n11 12 13\n",
+       {"line 9 has 4 values, the header declares 3 per vertex (vertex 1)", "(at line 9)"}},
+      {"two_values", vhead + "1 2 3\n4 5 6\n7 8\n9 10 11\n12 13 14\n",
+       {"line 10 has 2 values, the header declares 3 per vertex (vertex 2)", "(at line 10)"}},
+      {"seven_values", vhead + "1 2 3 4 5 6 7\n8 9 10\n11 12 13\n14 15 16\n",
+       {"line 8 has 7 values, the header declares 3 per vertex (vertex 0)"}},
+      {"one_value_then_more", vhead + "1\n2 3\n4 5 6\n7 8 9\n10 11 12\n", {"line 8 has 1 values"}},
+      {"face_too_long", fhead + verts + "3 0 1 2 3\n3 0 2 3\n",
+       {"line 14 has 5 values, face 0 needs 4 (its list counts included)", "(at line 14)"}},
+      {"face_too_short", fhead + verts + "4 0 1 2\n3 0 2 3\n",
+       {"line 14 has 4 values, face 0 needs 5 (its list counts included)", "(at line 14)"}},
+      {"face_count_alone", fhead + verts + "3\n0 1 2\n3 0 2 3\n", {"line 14 has 1 values, face 0 needs 4"}},
+  };
+  test::TempDir dir;
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const auto p = dir / (std::string(c.name) + ".ply");
+    test::write_bytes(p, c.bytes);
+    const std::string msg = error_of(p);
+    for (const auto& part : c.expect) EXPECT_TRUE(contains(msg, part)) << "missing '" << part << "' in: " << msg;
+  }
+}
+
+TEST(Ply, AsciiRecordsMayHaveBlankLinesTrailingBlanksAndCrlfBetweenThem) {
+  test::TempDir dir;
+  const auto p = dir / "ok.ply";
+  test::write_bytes(p, "ply\r\nformat ascii 1.0\r\nelement vertex 3\r\nproperty float x\r\nproperty float y\r\n"
+                       "property float z\r\nelement face 1\r\nproperty list uchar int vertex_indices\r\n"
+                       "end_header\r\n1 2 3 \t\r\n\r\n  4 5 6\r\n7 8 9\r\n3 0 1 2  \r\n\n");
+  const PointCloud c = read_ply(p);
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c.positions[1], Eigen::Vector3f(4, 5, 6));
+  EXPECT_EQ(c.positions[2], Eigen::Vector3f(7, 8, 9));
+  EXPECT_EQ(c.faces, (std::vector<Triangle>{{0, 1, 2}}));
+}
+
+TEST(Ply, ControlCharactersFromTheFileAreEscapedInMessages) {
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                           "property float z\nend_header\n";
+  test::TempDir dir;
+  const auto esc = dir / "esc.ply";
+  test::write_bytes(esc, head + "1 2 3\n4 \x1b[31mred\x1b[0m 6\n");
+  std::string msg = error_of(esc);
+  EXPECT_TRUE(contains(msg, "bad number '\\x1b[31mred\\x1b[0m' in vertex 1")) << msg;
+  EXPECT_EQ(msg.find('\x1b'), std::string::npos) << msg;
+  // A NUL inside a token: escaped, so "(at line N)" is not cut off where the CLI prints with %s.
+  const auto nul = dir / "nul.ply";
+  test::write_bytes(nul, head + "1 2 3\n4 5" + std::string(1, '\0') + "x 6\n");
+  msg = error_of(nul);
+  EXPECT_EQ(msg.find('\0'), std::string::npos);
+  EXPECT_TRUE(contains(msg, "bad number '5\\x00x'")) << msg;
+  EXPECT_TRUE(contains(msg, "(at line 9)")) << msg;
+  const auto r = test::run_cli({"info", nul.string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.err, "(at line 9)\n")) << r.err;
+  // Header lines and names: escaped, and a name with a control character is refused (names reach
+  // `cleanpath info`'s output).
+  const auto hdr = dir / "hdr.ply";
+  test::write_bytes(hdr, "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\x1b]0;pwned\x07\n"
+                         "property float y\nproperty float z\nend_header\n1 2 3\n");
+  msg = error_of(hdr);
+  EXPECT_TRUE(contains(msg, "property name 'x\\x1b]0;pwned\\x07' contains a control character")) << msg;
+  const auto fmtline = dir / "fmt.ply";
+  test::write_bytes(fmtline, "ply\nformat \x1b[2J 1.0\nend_header\n");
+  msg = error_of(fmtline);
+  EXPECT_TRUE(contains(msg, "unknown PLY format '\\x1b[2J'")) << msg;
 }
