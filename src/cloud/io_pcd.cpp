@@ -144,13 +144,7 @@ bool parse_float(std::string_view s, float& v) {
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }
 
-std::string shown(std::string_view s) {
-  constexpr std::size_t kMax = 40;
-  std::string out;
-  for (char c : s.substr(0, kMax)) out += (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) ? '?' : c;
-  if (s.size() > kMax) out += "...";
-  return out;
-}
+std::string shown(std::string_view s) { return quote(s, 40); }  // file content in a message
 
 Kind kind_of(char type, std::uint32_t size) {
   switch (type) {
@@ -195,18 +189,32 @@ Header parse_header(const fs::path& path, std::string_view text) {
     auto dimension = [&](std::uint64_t& v) {
       const std::string_view s = one_value();
       if (!parse_u64(s, v) || v > std::numeric_limits<std::uint32_t>::max())
-        fail(path, fmt::format("{} '{}' is not a whole number below 2^32", key, shown(s)), Location::line(line));
+        fail(path, fmt::format("{} {} is not a whole number below 2^32", key, shown(s)), Location::line(line));
     };
     if (key == "VERSION") {
       once(line_version);
       const std::string_view v = one_value();
       if (v != ".5" && v != "0.5" && v != ".6" && v != "0.6" && v != ".7" && v != "0.7")
-        fail(path, fmt::format("unsupported VERSION '{}' (expected 0.5, 0.6 or 0.7)", shown(v)),
+        fail(path, fmt::format("unsupported VERSION {} (expected 0.5, 0.6 or 0.7)", shown(v)),
              Location::line(line));
     } else if (key == "FIELDS" || key == "COLUMNS") {
       once(line_fields);
       if (nvalues == 0) fail(path, "FIELDS line lists no fields", Location::line(line));
       names.assign(tok.begin() + 1, tok.end());
+      // Names reach messages and `cleanpath info`; a repeated name would make two fields one
+      // (the first would win silently). "_" is PCL's padding and repeats legitimately.
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        const std::string q = quote(names[i], names[i].size());
+        if (q.size() != names[i].size() + 2 || q.compare(1, names[i].size(), names[i]) != 0)
+          fail(path, fmt::format("field name {} contains a control character or is not UTF-8", shown(names[i])),
+               Location::line(line));
+        if (names[i] == "_") continue;
+        for (std::size_t j = 0; j < i; ++j)
+          if (names[j] == names[i])
+            fail(path, fmt::format("field {} appears twice in FIELDS (fields {} and {})", shown(names[i]), j + 1,
+                                   i + 1),
+                 Location::line(line));
+      }
     } else if (key == "SIZE") {
       once(line_size);
       sizes.assign(tok.begin() + 1, tok.end());
@@ -228,25 +236,25 @@ Header parse_header(const fs::path& path, std::string_view text) {
       if (nvalues != 7) fail(path, fmt::format("VIEWPOINT needs 7 numbers, found {}", nvalues), Location::line(line));
       for (std::size_t i = 1; i < tok.size(); ++i)
         if (!parse_double(tok[i], d))
-          fail(path, fmt::format("VIEWPOINT value '{}' is not a number", shown(tok[i])), Location::line(line));
+          fail(path, fmt::format("VIEWPOINT value {} is not a number", shown(tok[i])), Location::line(line));
     } else if (key == "POINTS") {
       once(line_points);
       const std::string_view s = one_value();
       if (!parse_u64(s, h.points))
-        fail(path, fmt::format("POINTS '{}' is not a whole number", shown(s)), Location::line(line));
+        fail(path, fmt::format("POINTS {} is not a whole number", shown(s)), Location::line(line));
     } else if (key == "DATA") {
       const std::string_view s = one_value();
       if (s == "ascii") h.data = DataKind::ascii;
       else if (s == "binary") h.data = DataKind::binary;
       else if (s == "binary_compressed") h.data = DataKind::binary_compressed;
       else
-        fail(path, fmt::format("unknown DATA kind '{}' (expected ascii, binary or binary_compressed)", shown(s)),
+        fail(path, fmt::format("unknown DATA kind {} (expected ascii, binary or binary_compressed)", shown(s)),
              Location::line(line));
       h.data_line = line;
       h.data_start = next;
       have_data = true;
     } else {
-      fail(path, fmt::format("not a PCD header line: '{}'", shown(raw)), Location::line(line));
+      fail(path, fmt::format("not a PCD header line: {}", shown(raw)), Location::line(line));
     }
   }
 
@@ -268,20 +276,20 @@ Header parse_header(const fs::path& path, std::string_view text) {
     f.name = std::string(names[i]);
     std::uint64_t size = 0;
     if (!parse_u64(sizes[i], size) || (size != 1 && size != 2 && size != 4 && size != 8))
-      fail(path, fmt::format("SIZE '{}' of field '{}' is not 1, 2, 4 or 8", shown(sizes[i]), f.name),
+      fail(path, fmt::format("SIZE {} of field {} is not 1, 2, 4 or 8", shown(sizes[i]), shown(f.name)),
            Location::line(line_size));
     f.size = static_cast<std::uint32_t>(size);
     if (types[i] != "I" && types[i] != "U" && types[i] != "F")
-      fail(path, fmt::format("TYPE '{}' of field '{}' is not I, U or F", shown(types[i]), f.name),
+      fail(path, fmt::format("TYPE {} of field {} is not I, U or F", shown(types[i]), shown(f.name)),
            Location::line(line_type));
     f.type = types[i][0];
     if (f.type == 'F' && f.size != 4 && f.size != 8)
-      fail(path, fmt::format("field '{}' is TYPE F with SIZE {} (floats must be 4 or 8 bytes)", f.name, f.size),
+      fail(path, fmt::format("field {} is TYPE F with SIZE {} (floats must be 4 or 8 bytes)", shown(f.name), f.size),
            Location::line(line_type));
     f.kind = kind_of(f.type, f.size);
     if (line_count != 0) {
       if (!parse_u64(counts[i], f.count) || f.count == 0 || f.count > (std::uint64_t{1} << 31))
-        fail(path, fmt::format("COUNT '{}' of field '{}' is not a whole number from 1 to 2^31", shown(counts[i]), f.name),
+        fail(path, fmt::format("COUNT {} of field {} is not a whole number from 1 to 2^31", shown(counts[i]), shown(f.name)),
              Location::line(line_count));
     }
     f.offset = h.record;
@@ -330,7 +338,7 @@ Plan make_plan(const fs::path& path, const Header& h) {
     else if (n == "normal_z") slot = &p.nz;
     else if (n == "rgb" || n == "rgba") slot = &p.color;
     else if (n == "intensity") slot = &p.intensity;
-    if (slot == nullptr || *slot >= 0) continue;  // unused, or a repeated name (the first wins)
+    if (slot == nullptr || *slot >= 0) continue;  // unused, or rgb and rgba both (the first wins)
     *slot = static_cast<int>(i);
   }
   if (p.x < 0 || p.y < 0 || p.z < 0)
@@ -340,12 +348,12 @@ Plan make_plan(const fs::path& path, const Header& h) {
     if (i < 0) continue;
     const Field& f = h.fields[static_cast<std::size_t>(i)];
     if (f.count != 1)
-      fail(path, fmt::format("field '{}' has COUNT {}; cleanpath reads it only with COUNT 1", f.name, f.count),
+      fail(path, fmt::format("field {} has COUNT {}; cleanpath reads it only with COUNT 1", shown(f.name), f.count),
            Location::line(h.fields_line));
   }
   if (p.color >= 0 && h.fields[static_cast<std::size_t>(p.color)].size != 4) {
     const Field& f = h.fields[static_cast<std::size_t>(p.color)];
-    fail(path, fmt::format("field '{}' has SIZE {}; a packed colour is 4 bytes", f.name, f.size),
+    fail(path, fmt::format("field {} has SIZE {}; a packed colour is 4 bytes", shown(f.name), f.size),
          Location::line(h.type_line));
   }
   return p;
@@ -568,7 +576,7 @@ float ascii_value(const fs::path& path, const Field& f, std::string_view t, std:
     double d;
     if (parse_double(t, d)) return narrow(d);
   }
-  fail(path, fmt::format("'{}' is not a number (field {})", shown(t), f.name), Location::line(line));
+  fail(path, fmt::format("{} is not a number (field {})", shown(t), f.name), Location::line(line));
 }
 
 std::uint32_t ascii_color(const fs::path& path, const Field& f, std::string_view t, std::uint64_t line) {
@@ -583,7 +591,7 @@ std::uint32_t ascii_color(const fs::path& path, const Field& f, std::string_view
     if (r.ec == std::errc() && r.ptr == t.data() + t.size() && i >= std::numeric_limits<std::int32_t>::min() && i < 0)
       return static_cast<std::uint32_t>(static_cast<std::int32_t>(i));
   }
-  fail(path, fmt::format("'{}' is not a packed colour (field {})", shown(t), f.name), Location::line(line));
+  fail(path, fmt::format("{} is not a packed colour (field {})", shown(t), f.name), Location::line(line));
 }
 
 PointCloud read_ascii(const fs::path& path, const MappedFile& file, const Header& h, const Plan& p,
@@ -783,7 +791,7 @@ void write_compressed_body(const fs::path& path, AtomicFile& out, const PointClo
 }  // namespace
 
 PointCloud read_pcd(const fs::path& path, ReadReport* report, std::uint64_t max_points) {
-  const MappedFile file(path);
+  const MappedFile file(path, stream_byte_limit(max_points));
   const Header h = parse_header(path, file.view());
   const Plan plan = make_plan(path, h);
   std::uint64_t dropped = 0;

@@ -651,3 +651,28 @@ TEST(PcdCli, InfoJsonOnMilkCartonCountsNaN) {
 }
 
 }  // namespace
+
+// ---- issue 15: a field named twice; control characters in messages -------------------------------
+
+TEST(PcdBad, FieldNamedTwiceIsAnError) {
+  // The first x won silently: FIELDS x y z x read the 4th column as nothing, and a file whose
+  // writer meant the last x got the wrong coordinates.
+  expect_bad(header("x y z x", "4 4 4 4", "F F F F", "", 1, 1, "ascii") + "1 2 3 4\n",
+             "field 'x' appears twice in FIELDS (fields 1 and 4)", K::line, 3);
+  expect_bad(header("x y z rgb intensity rgb", "4 4 4 4 4 4", "F F F U F U", "", 1, 1, "ascii") + "1 2 3 4 5 6\n",
+             "field 'rgb' appears twice in FIELDS (fields 4 and 6)", K::line, 3);
+  // PCL's "_" padding repeats legitimately.
+  TempDir d;
+  write_bytes(d / "pad.pcd", header("x _ y _ z", "4 4 4 4 4", "F F F F F", "", 1, 1, "ascii") + "1 0 2 0 3\n");
+  const PointCloud c = read_pcd(d / "pad.pcd");
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c.positions[0], Eigen::Vector3f(1, 2, 3));
+}
+
+TEST(PcdBad, ControlCharactersFromTheFileAreEscaped) {
+  const std::string h = header("x y z", "4 4 4", "F F F", "1 1 1", 2, 1, "ascii");  // 11 lines
+  expect_bad(h + "1 2 3\n4 \x1b[31m5 6\n", "'\\x1b[31m5' is not a number (field y)", K::line, 13);
+  expect_bad(h + "1 2 3\n4 5" + std::string(1, '\0') + " 6\n", "'5\\x00' is not a number", K::line, 13);
+  expect_bad("VERSION 0.7\nFIELDS x y z\x1b[2J\n", "field name 'z\\x1b[2J' contains a control character", K::line, 2);
+  expect_bad("VERSION 0.7\n\x1b]0;title\x07\n", "not a PCD header line: '\\x1b]0;title\\x07'", K::line, 2);
+}
