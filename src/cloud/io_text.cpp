@@ -20,9 +20,13 @@
 // std::from_chars on oneTBB workers and concatenated in chunk order. The first bad line in file
 // order is reported with its exact 1-based line number.
 // A UTF-8 byte-order mark (spreadsheet CSV exports) is skipped.
+// Decimal commas ("1,5;2,5;3,5", "1,5 2,5 3,5") are detected on the first data line and on any
+// line that fails, and refused with a message saying so (read as separators they would shift the
+// columns silently).
 // Limits: no quoted fields, no decimal commas, no inline trailing comments.
 #include "cleanpath/cloud/io.hpp"
 
+#include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -61,11 +65,6 @@ std::string lower(std::string_view s) {
   std::string r(s);
   std::transform(r.begin(), r.end(), r.begin(), [](unsigned char c) { return std::tolower(c); });
   return r;
-}
-
-std::string shorten(std::string_view tok) {
-  if (tok.size() <= 40) return std::string(tok);
-  return std::string(tok.substr(0, 40)) + "...";
 }
 
 std::optional<Col> column_named(std::string_view raw) {
@@ -122,6 +121,43 @@ std::vector<std::string_view> split(std::string_view line) {
     out.push_back(line.substr(s, k - s));
   }
   return out;
+}
+
+/// The first field of `line` written with a decimal comma ("1,5;2,5;3,5" or "1,5 2,5 3,5", as
+/// spreadsheets in many European locales export), or empty. Such a line has at least two fields
+/// separated by blanks or semicolons, each a number with at most one comma, between two digits; a
+/// comma-separated line ("1,2,3", "1, 2, 3", "1.5,2.5") is not one.
+std::string_view decimal_comma(std::string_view line) {
+  const auto other_sep = [](char c) { return c != ',' && is_sep(c); };
+  std::string_view found;
+  std::size_t fields = 0, k = 0;
+  while (true) {
+    while (k < line.size() && other_sep(line[k])) ++k;
+    if (k == line.size()) break;
+    const std::size_t s = k;
+    while (k < line.size() && !other_sep(line[k])) ++k;
+    const std::string_view tok = line.substr(s, k - s);
+    ++fields;
+    const std::size_t c = tok.find(',');
+    if (c == std::string_view::npos) {
+      if (!textnum::is_number(tok)) return {};
+      continue;
+    }
+    const auto digit = [](char ch) { return ch >= '0' && ch <= '9'; };
+    if (tok.find(',', c + 1) != std::string_view::npos || c == 0 || c + 1 == tok.size() ||
+        !digit(tok[c - 1]) || !digit(tok[c + 1]))
+      return {};
+    std::string dotted(tok);
+    dotted[c] = '.';
+    if (!textnum::is_number(dotted)) return {};
+    if (found.empty()) found = tok;
+  }
+  return fields >= 2 ? found : std::string_view{};
+}
+
+[[noreturn]] void fail_decimal_comma(const fs::path& path, std::uint64_t line, std::string_view tok) {
+  fail(path, fmt::format("decimal commas are not supported (line {}: {}); export with a decimal point", line,
+                         quote(tok, 40)));
 }
 
 /// The fields of a comment line, its '#' / '//' marks removed.
@@ -181,6 +217,7 @@ struct ChunkOut {
   bool failed = false;
   std::uint64_t fail_line = 0;  ///< 1-based within the chunk
   std::string fail_msg;
+  std::string_view decimal_comma;  ///< the failing line's decimal-comma field, if it has one
 };
 
 /// Parses whole lines `text`; stops at the first bad line.
@@ -189,16 +226,18 @@ void parse_chunk(std::string_view text, const ColumnMap& m, std::size_t ncols, b
   const char* p = text.data();
   const char* const end = p + text.size();
   const std::size_t nmap = m.cols.size();
+  std::string_view line;
   auto bad = [&](std::string msg) {
     out.failed = true;
     out.fail_line = out.lines;
     out.fail_msg = std::move(msg);
+    out.decimal_comma = decimal_comma(line);  // the real reason when the line has one
   };
   while (p < end) {
     const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
     const char* le = nl ? nl : end;
     ++out.lines;
-    const std::string_view line(p, static_cast<std::size_t>(le - p));
+    line = std::string_view(p, static_cast<std::size_t>(le - p));
     p = nl ? nl + 1 : end;
     if (blank_or_comment(line)) continue;
 
@@ -219,7 +258,7 @@ void parse_chunk(std::string_view text, const ColumnMap& m, std::size_t ncols, b
       if (f < nmap && m.cols[f] != Col::skip) {
         float v;
         if (!textnum::parse_float(tok, v))
-          return bad("bad number '" + shorten(tok) + "' in column " + std::to_string(f + 1) + " (" +
+          return bad("bad number " + quote(tok, 40) + " in column " + std::to_string(f + 1) + " (" +
                      column_name(m.cols[f]) + ")");
         switch (m.cols[f]) {
           case Col::x: pos.x() = v; break;
@@ -234,7 +273,7 @@ void parse_chunk(std::string_view text, const ColumnMap& m, std::size_t ncols, b
           case Col::b: {
             std::uint8_t c8 = 0;
             if (!to_colour(tok, v, c8))
-              return bad("colour value '" + shorten(tok) + "' in column " + std::to_string(f + 1) +
+              return bad("colour value " + quote(tok, 40) + " in column " + std::to_string(f + 1) +
                          " is outside 0..255 (or 0.0..1.0)");
             (m.cols[f] == Col::r ? rgb.r : m.cols[f] == Col::g ? rgb.g : rgb.b) = c8;
             break;
@@ -278,7 +317,7 @@ void gather(std::vector<T>& dst, const std::vector<ChunkOut>& chunks,
 
 PointCloud read_text(const fs::path& path, const TextReadOptions& options, ReadReport* report,
                      std::uint64_t max_points) {
-  const MappedFile file(path);
+  const MappedFile file(path, stream_byte_limit(max_points));
   const std::string_view text = file.view();
   if (text.empty()) fail(path, "empty file (0 bytes), not a point file");
   std::string ext = lower(path.extension().string());
@@ -329,6 +368,7 @@ PointCloud read_text(const fs::path& path, const TextReadOptions& options, ReadR
         continue;
       }
     }
+    if (const std::string_view dc = decimal_comma(line); !dc.empty()) fail_decimal_comma(path, ln, dc);
     data_start = pos;
     first_data_line = ln;
     first_fields = std::move(fields);
@@ -346,8 +386,8 @@ PointCloud read_text(const fs::path& path, const TextReadOptions& options, ReadR
     for (const auto& name : options.columns) {
       const auto c = column_named(name);
       if (!c)
-        fail(path, "unknown column name '" + name +
-                       "' in the column list (expected x, y, z, r, g, b, i, nx, ny, nz or _)");
+        fail(path, "unknown column name " + quote(name) +
+                       " in the column list (expected x, y, z, r, g, b, i, nx, ny, nz or _)");
       cols.push_back(*c);
     }
     map = make_map(path, std::move(cols), "the column list", {});
@@ -415,7 +455,11 @@ PointCloud read_text(const fs::path& path, const TextReadOptions& options, ReadR
   std::uint64_t line_before = first_data_line, records = 0, non_finite = 0;
   std::vector<std::size_t> offset{0};
   for (const auto& c : chunks) {
-    if (c.failed) fail(path, c.fail_msg, Location::line(line_before + c.fail_line - 1));
+    if (c.failed) {
+      const std::uint64_t at = line_before + c.fail_line - 1;
+      if (!c.decimal_comma.empty()) fail_decimal_comma(path, at, c.decimal_comma);
+      fail(path, c.fail_msg, Location::line(at));
+    }
     line_before += c.lines;
     records += c.records;
     non_finite += c.non_finite;

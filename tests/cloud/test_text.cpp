@@ -413,3 +413,54 @@ TEST(TextCli, ColumnsOptionReachesTheReader) {
   ASSERT_EQ(c.size(), 2u);
   expect_point(c, 1, 4, 5, 6);
 }
+
+// ---- issue 15: decimal commas, a column named twice, control characters -------------------------
+
+TEST(TextRead, DecimalCommasAreRefusedWithTheReason) {
+  // Read as separators, "1,5;2,5;3,5" was 6 columns: x y z r g b = 1 5 2 5 3 5, silently wrong
+  // (or a puzzling "colour value" error when a fraction exceeded 255).
+  test::TempDir dir;
+  Error e = read_error(dir, "semi.csv", "x;y;z\n1,5;2,5;3,5\n4,25;5,5;6,75\n");
+  EXPECT_NE(e.message().find("decimal commas are not supported (line 2: '1,5'); export with a decimal point"),
+            std::string::npos)
+      << e.what();
+  e = read_error(dir, "space.xyz", "# scan\n1,5 2,5 3,5\n");
+  EXPECT_NE(e.message().find("decimal commas are not supported (line 2: '1,5')"), std::string::npos) << e.what();
+  e = read_error(dir, "tabs.txt", "12,5\t13,5\t300,5\n");
+  EXPECT_NE(e.message().find("(line 1: '12,5')"), std::string::npos) << e.what();
+  // Only one coordinate with a fraction: still found.
+  e = read_error(dir, "one.csv", "1;2,5;3\n");
+  EXPECT_NE(e.message().find("(line 1: '2,5')"), std::string::npos) << e.what();
+  // Integers first, a decimal comma further down: the failing line says why.
+  e = read_error(dir, "later.csv", "1;2;3\n4;5;6\n7,5;8;9\n");
+  EXPECT_NE(e.message().find("decimal commas are not supported (line 3: '7,5')"), std::string::npos) << e.what();
+
+  // Comma-separated files are not decimal-comma files.
+  for (const char* body : {"1,2,3\n4,5,6\n", "1, 2, 3\n4, 5, 6\n", "1.5,2.5,3.5\n", "x,y,z\n1,2,3\n"}) {
+    SCOPED_TRACE(body);
+    const PointCloud c = read_str(dir, "ok.csv", body);
+    ASSERT_GE(c.size(), 1u);
+    EXPECT_EQ(c.positions[0].z(), c.positions[0].x() + 2.0f);
+  }
+}
+
+TEST(TextRead, ColumnListOrHeaderNamingAColumnTwiceIsAnError) {
+  test::TempDir dir;
+  TextReadOptions opt;
+  opt.columns = {"x", "y", "z", "x"};
+  Error e = read_error(dir, "cols.xyz", "1 2 3 4\n", opt);
+  EXPECT_NE(e.message().find("column 'x' appears twice in the column list"), std::string::npos) << e.what();
+  e = read_error(dir, "head.csv", "x,y,z,x\n1,2,3,4\n");
+  EXPECT_NE(e.message().find("column 'x' appears twice in the header line"), std::string::npos) << e.what();
+}
+
+TEST(TextRead, ControlCharactersFromTheFileAreEscaped) {
+  test::TempDir dir;
+  Error e = read_error(dir, "esc.xyz", "1 2 3\n4 \x1b[2J\x1b[31mfive 6\n");
+  const std::string what = e.what();
+  EXPECT_NE(what.find("bad number '\\x1b[2J\\x1b[31mfive' in column 2"), std::string::npos) << what;
+  EXPECT_EQ(what.find('\x1b'), std::string::npos) << what;
+  e = read_error(dir, "nul.xyz", "1 2 3\n4 5" + std::string(1, '\0') + " 6\n");
+  EXPECT_NE(std::string(e.what()).find("bad number '5\\x00' in column 2 (y) (at line 2)"), std::string::npos)
+      << e.what();
+}
