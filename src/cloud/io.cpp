@@ -1,9 +1,13 @@
-// Format dispatch, unit conversion and the metres warning. The readers and writers themselves live
-// in io_ply.cpp, io_pcd.cpp, io_text.cpp and io_mesh.cpp.
+// Format dispatch, unit conversion, the metres warning and the float precision check. The readers
+// and writers themselves live in io_ply.cpp, io_pcd.cpp, io_text.cpp and io_mesh.cpp.
 #include "cleanpath/cloud/io.hpp"
+
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <limits>
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/log.hpp"
@@ -15,6 +19,30 @@ namespace {
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
   return s;
+}
+
+// Positions are float32 (cloud/point_cloud.hpp), whose spacing at x is about x * 2^-23: 0.0156 mm
+// from 131 m, 1 mm from 8.4 km. A scan in site or georeferenced coordinates has lost that much by
+// the time it is read, and every stage after would work on the quantised points. Re-centring on
+// read (a double offset added back at every output) would need every stage and writer to carry
+// the offset; instead the loss is stated: a warning past 0.01 mm, and a refusal past 0.5 mm (half
+// the ~1 mm standoff tolerance the plan is checked against).
+constexpr double kWarnSpacingMm = 0.01;
+constexpr double kRefuseSpacingMm = 0.5;
+
+void check_float_precision(const fs::path& path, const Aabb& box) {
+  if (!box.valid) return;
+  const float m = std::max(box.min.cwiseAbs().maxCoeff(), box.max.cwiseAbs().maxCoeff());
+  const double spacing =
+      static_cast<double>(std::nextafter(m, std::numeric_limits<float>::infinity())) - static_cast<double>(m);
+  if (spacing > kRefuseSpacingMm)
+    fail(path, fmt::format("coordinates up to {:.6g} mm: float precision {:.3g} mm; move the origin near the "
+                           "part (positions are 32-bit floats; the plan needs better than {} mm)",
+                           m, spacing, kRefuseSpacingMm));
+  if (spacing > kWarnSpacingMm)
+    log::warn("{}: coordinates up to {:.6g} mm: float precision {:.3g} mm (positions are 32-bit floats); "
+              "move the origin near the part for full precision",
+              path.string(), m, spacing);
 }
 }  // namespace
 
@@ -91,6 +119,9 @@ PointCloud read_cloud(const fs::path& path, const ReadOptions& options, ReadRepo
     log::warn("{}: extent is only {:.3g} units; it looks like metres. Give --units m (or --units mm "
               "to silence this)", path.string(), box.extent().maxCoeff());
   }
+  // Every reader's output passes here, in mm (a mesh before sampling: samples lie within it).
+  const bool scaled = options.units && units_to_mm(*options.units) != 1.0;
+  check_float_precision(path, scaled ? bounding_box(cloud) : box);
 
   if (cloud.is_mesh() && !options.keep_mesh) {
     try {

@@ -84,6 +84,10 @@ struct WriteOptions {
 };
 
 /// Reads any supported file into mm. Meshes are sampled area-uniformly unless options.keep_mesh.
+/// Positions are float32: when the largest coordinate (in mm) makes their spacing coarser than
+/// 0.01 mm (|c| >= 131 072 mm) it warns, coarser than 0.5 mm (|c| >= 8 388 608 mm) it throws
+/// ("move the origin near the part"). A path that is not a regular file (a FIFO, /dev/stdin from
+/// a pipe) is read to its end into memory, at most 1 KiB per point of max_points.
 PointCloud read_cloud(const std::filesystem::path& path, const ReadOptions& options = {},
                       ReadReport* report = nullptr);
 /// Writes a cloud (positions in mm) in the format of the extension / options.
