@@ -167,6 +167,7 @@ int main(int argc, char** argv) {
   // Warnings wait for the end of the command: printed when it succeeds, folded into the error line
   // when it fails (stderr then holds exactly one line).
   log::defer_warnings(true);
+  note_mapped_inputs(true);  // what this command reads, none of its outputs may replace
   try {
     set_thread_count(g.threads);
     for (const auto& [sub, run] : runs)

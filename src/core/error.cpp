@@ -4,29 +4,6 @@
 
 namespace cleanpath {
 
-std::string printable(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const auto c = static_cast<unsigned char>(text[i]);
-    if (c == '\t') {
-      out += ' ';
-    } else if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (c < 0x20 || c == 0x7f) {
-      out += fmt::format("\\x{:02x}", c);
-    } else if (c == 0xc2 && i + 1 < text.size() && static_cast<unsigned char>(text[i + 1]) >= 0x80 &&
-               static_cast<unsigned char>(text[i + 1]) <= 0x9f) {
-      out += fmt::format("\\u{:04x}", static_cast<unsigned char>(text[++i]));  // C1 control, e.g. CSI
-    } else {
-      out += static_cast<char>(c);
-    }
-  }
-  return out;
-}
-
 namespace {
 std::string compose(const std::string& file, const std::string& message, const Location& where) {
   std::string out = printable(file.empty() ? message : fmt::format("{}: {}", file, message));
@@ -83,10 +60,10 @@ std::size_t utf8_length(std::string_view s) {
   if (cp >= 0x80 && cp <= 0x9F) return 0;  // C1 controls (U+009B is CSI): escaped
   return n;
 }
-}  // namespace
 
-std::string quote(std::string_view text, std::size_t max_bytes) {
-  std::string out = "'";
+/// Appends `text` escaped to `out` (the rules of quote()), up to `max_bytes` bytes of it; returns
+/// how many bytes of `text` it consumed.
+std::size_t escape(std::string& out, std::string_view text, std::size_t max_bytes) {
   std::size_t i = 0;
   while (i < text.size() && i < max_bytes) {
     const unsigned char c = static_cast<unsigned char>(text[i]);
@@ -110,7 +87,20 @@ std::string quote(std::string_view text, std::size_t max_bytes) {
     }
     ++i;
   }
-  if (i < text.size()) out += "...";
+  return i;
+}
+}  // namespace
+
+std::string printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  escape(out, text, text.size());
+  return out;
+}
+
+std::string quote(std::string_view text, std::size_t max_bytes) {
+  std::string out = "'";
+  if (escape(out, text, max_bytes) < text.size()) out += "...";
   out += '\'';
   return out;
 }

@@ -108,6 +108,7 @@ struct InputId {
 };
 std::mutex g_inputs_mu;
 std::vector<InputId> g_inputs;
+std::atomic<bool> g_note_mapped{false};
 
 void note_input_stat(const struct stat& st, const fs::path& path) {
   const std::lock_guard<std::mutex> lock(g_inputs_mu);
@@ -177,7 +178,7 @@ MappedFile::MappedFile(const fs::path& path, std::uint64_t max_stream_bytes) : p
     ::close(fd);
     fail(path, "is a directory, not a file");
   }
-  note_input_stat(st, path);  // no output of this process may replace it
+  if (g_note_mapped) note_input_stat(st, path);  // no output of this command may replace it
   if (!S_ISREG(st.st_mode)) {
     // A FIFO, a pipe (/dev/stdin), a character device: no size to map. Read it to its end into
     // anonymous memory, grown by mremap, so that the destructor's munmap frees it as it frees a
@@ -321,6 +322,8 @@ void write_file_atomic(const fs::path& destination, std::string_view contents) {
   f.write(contents);
   f.commit();
 }
+
+void note_mapped_inputs(bool on) { g_note_mapped = on; }
 
 void note_input(const fs::path& path) {
   struct stat st {};

@@ -46,9 +46,9 @@ class Error : public std::runtime_error {
 /// Throw an Error not tied to a file.
 [[noreturn]] void fail(const std::string& message);
 
-/// `text` made safe for one terminal line: control characters (C0, DEL and the C1 range encoded in
-/// UTF-8, e.g. ESC, CR, LF, NUL) become escapes such as `\n`, `\x1b`, `\x00`; tabs become spaces.
-/// Every Error's what() and every log line pass through it, so that a newline in a YAML key or a
+/// `text` made safe for one terminal line, escaped as quote() escapes (`\n`, `\t`, `\x1b`, `\x00`;
+/// valid UTF-8 kept), whole and without quotes. Idempotent. Every Error's what() and every log line
+/// pass through it, so that a newline in a YAML key or a
 /// file name cannot split the one error line, and bytes from a file cannot drive the terminal.
 std::string printable(std::string_view text);
 

@@ -95,8 +95,12 @@ struct InputFile {
 };
 
 /// Records `path` (when it exists) as an input of this process: no AtomicFile may replace it and no
-/// OutputSet may replace or remove it. MappedFile records every file it maps. Thread-safe.
+/// OutputSet may replace or remove it. Thread-safe.
 void note_input(const std::filesystem::path& path);
+/// From now on MappedFile records every file it maps (note_input) as well: for a process that is
+/// one command (the CLI turns it on), so that no output of the command can replace what it read.
+/// Off by default: a library user or a test may read a file and then rewrite it.
+void note_mapped_inputs(bool on);
 
 /// Before any work: throws Error(output, "output 'OUT' is the input ROLE ...") when `output` is the
 /// same file as one of `inputs` (same device and inode, through symbolic links and hard links),
