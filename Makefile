@@ -24,15 +24,20 @@ demo: build
 test: build
 	@ctest --preset $(PRESET) -j $(JOBS)
 
-# The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer (the asan preset: clang,
-# build/asan; the same build holds the libFuzzer targets).
+# The suite under AddressSanitizer + UndefinedBehaviorSanitizer (the asan preset: clang,
+# build/asan; the same build holds the libFuzzer targets), less ASAN_SKIP: end-to-end accuracy,
+# determinism and signal-timing tests of 10-40 s each in release (5x that under ASan) whose code
+# paths lighter tests run under ASan too (PlanCli, PlanOutputs.Forced..., UnscannedCli.Skip...,
+# GateJointStep, PlanOffThePart, the plan/segment/align unit tests). They run in `make test`.
+# `make test-asan ASAN_SKIP=` runs everything (about 15 min on 2 cores).
+ASAN_SKIP ?= ^cli\.Demo\.(Writes|Same|Plans|Failing)|^align\.AlignFormula\.|^align\.AlignSynth\.|^align\.AlignReal\.|^align\.AlignOutput\.SameRim|^verify\.Shapes/TrueCoverage\.|^verify\.DenseScans\.|^cli\.PlanOutputs\.(ADialect|ARefused|ProgramHeaders)|^reliability\.AtomicOutputs\.(PlanInterrupted|DemoInterrupted)|^reliability\.OutputSets\.DemoInterrupted|^cli\.UnscannedCli\.Refuse|^cli\.CompareLayeringCli\.
 asan-build:
 	@scripts/install-deps --asan
 	@cmake --preset asan > /dev/null
 	@cmake --build --preset asan -j $(JOBS)
 
 test-asan: asan-build
-	@ctest --preset asan -j $(JOBS)
+	@ctest --preset asan -j $(JOBS) $(if $(ASAN_SKIP),-E '$(ASAN_SKIP)')
 
 # Each libFuzzer target for FUZZ_SECONDS (build/asan; see DEVELOPERS.md, fuzzing).
 FUZZ_SECONDS ?= 30

@@ -205,6 +205,8 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
       });
 
   // Per layer: groups of sectors, merged when too small.
+  std::size_t raised = 0;
+  double raised_max = 0, raised_first_mm = 0;
   for (std::size_t k = 0; k < G; ++k) {
     LayerWork& L = work[k];
     Layer& layer = out.layers[k];
@@ -215,12 +217,10 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
           fmt::format("layer {}: no points (z {:.1f} to {:.1f} mm)", k, layer.z_min, layer.z_max));
       continue;
     }
-    if (L.ring.pixel_mm > params.pixel_mm)
-      log::warn(
-          "segment: layer {} is {:.0f} mm across; projection pixel raised from {} to {:.3f} mm (images are "
-          "at "
-          "most {} pixels a side)",
-          k, 2 * L.ring.outer_radius_mm, params.pixel_mm, L.ring.pixel_mm, kMaxImageSide);
+    if (L.ring.pixel_mm > params.pixel_mm) {
+      if (raised++ == 0) raised_first_mm = 2 * L.ring.outer_radius_mm;
+      raised_max = std::max(raised_max, L.ring.pixel_mm);
+    }
     if (!L.ring.closed)
       log::debug("segment: layer {}: the scan does not go all round the axis; W = 2 pi r_out = {:.1f} mm", k,
                  L.ring.circumference_mm);
@@ -248,6 +248,10 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
     }
     merge_in_layer(L, static_cast<int>(k), params.min_points, out.merged_notes);
   }
+  if (raised > 0)  // one warning for all layers (a large part would print one per layer)
+    log::warn("segment: {} layer(s) too wide for the projection image (the first {:.0f} mm across): pixel raised from "
+              "{} mm up to {:.3f} mm (images are at most {} pixels a side)",
+              raised, raised_first_mm, params.pixel_mm, raised_max, kMaxImageSide);
 
   // A layer left with one slice below min_points (a small cap, a band mostly missing from the
   // scan) goes into the nearest layer with slices, below first, into the slice at its azimuth.
