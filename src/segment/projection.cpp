@@ -85,7 +85,11 @@ RingLabels project_ring(const PointCloud& cloud, std::span<const std::uint32_t> 
     ymin = std::min(ymin, double(p.y()));
     ymax = std::max(ymax, double(p.y()));
   }
-  const Grid g = make_grid(xmin, xmax, ymin, ymax, pixel_mm, closing_mm);
+  // Bounded by the points: at most max(kFreeImagePixels, kMaxPixelsPerPoint x n) pixels.
+  const double box_mm2 = (xmax - xmin) * (ymax - ymin);
+  const double budget = std::max(kFreeImagePixels, kMaxPixelsPerPoint * double(indices.size()));
+  const double px = std::max(pixel_mm, std::sqrt(box_mm2 / budget));
+  const Grid g = make_grid(xmin, xmax, ymin, ymax, px, closing_mm);
   out.ring.pixel_mm = g.px;
   out.ring.closing_px = g.closing;
   out.ring.width = g.width;

@@ -249,9 +249,10 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
     merge_in_layer(L, static_cast<int>(k), params.min_points, out.merged_notes);
   }
   if (raised > 0)  // one warning for all layers (a large part would print one per layer)
-    log::warn("segment: {} layer(s) too wide for the projection image (the first {:.0f} mm across): pixel raised from "
-              "{} mm up to {:.3f} mm (images are at most {} pixels a side)",
-              raised, raised_first_mm, params.pixel_mm, raised_max, kMaxImageSide);
+    log::warn("segment: {} layer(s) too large for the projection image (the first {:.0f} mm across): pixel raised "
+              "from {} mm up to {:.3f} mm (images are at most {} pixels a side and {} pixels per point above {:.0f} M)",
+              raised, raised_first_mm, params.pixel_mm, raised_max, kMaxImageSide, kMaxPixelsPerPoint,
+              kFreeImagePixels / 1e6);
 
   // A layer left with one slice below min_points (a small cap, a band mostly missing from the
   // scan) goes into the nearest layer with slices, below first, into the slice at its azimuth.

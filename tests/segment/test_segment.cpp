@@ -120,6 +120,38 @@ TEST(Projection, AgreesWithPolarLabelling) {
   EXPECT_LE(worst_border_distance, params.pixel_mm * std::sqrt(0.5) + 1e-6);
 }
 
+// Issue 15, class 4: the work is bounded by the points. A 7 m ring scanned at ~11 mm spacing
+// (2000 points, as a 9 m radome of 200 k points) made a 67 M pixel image per layer (146 s for 99
+// layers); now at most max(kFreeImagePixels, kMaxPixelsPerPoint x n) pixels, and the ring is still
+// measured right: W within a spacing of 2 pi r, n = ceil(W / w) sectors.
+TEST(Projection, ImageOfASparseLargeRingIsBoundedByItsPoints) {
+  constexpr double kR = 3500, kW = 80;
+  constexpr std::size_t kN = 2000;
+  PointCloud c;
+  std::vector<std::uint32_t> idx;
+  // A conical band 80 mm high (radius kR at its foot, 40 mm less at its top), golden-ratio heights.
+  for (std::size_t i = 0; i < kN; ++i) {
+    const double a = 2 * kPi * double(i) / double(kN), z = 80 * std::fmod(0.6180339887 * double(i), 1.0);
+    const double r = kR - 0.5 * z;
+    c.positions.emplace_back(float(r * std::cos(a)), float(r * std::sin(a)), float(z));
+    idx.push_back(static_cast<std::uint32_t>(i));
+  }
+  const double spacing = std::sqrt(2 * kPi * kR * 89.4 / double(kN));  // the band's area / points, as segment()
+  const RingLabels rl = project_ring(c, idx, 0.25, 1.7 * spacing, kW, true);
+  const double pixels = double(rl.ring.width) * double(rl.ring.height);
+  EXPECT_LE(pixels, 1.05 * std::max(kFreeImagePixels, kMaxPixelsPerPoint * double(kN))) << rl.ring.pixel_mm;
+  EXPECT_GT(rl.ring.pixel_mm, 0.25);
+  EXPECT_TRUE(rl.ring.closed);
+  EXPECT_NEAR(rl.ring.circumference_mm, 2 * kPi * kR, 0.01 * 2 * kPi * kR);
+  EXPECT_EQ(rl.sectors, static_cast<int>(std::ceil(rl.ring.circumference_mm / kW)));
+  ASSERT_EQ(rl.sector.size(), kN);
+  // The labels still follow the azimuth (a pixel of ~1.7 mm on a 80 mm sector: a border strip).
+  const std::vector<int> polar = label_polar(c, idx, rl.sectors);
+  std::size_t differ = 0;
+  for (std::size_t j = 0; j < kN; ++j) differ += rl.sector[j] != polar[j];
+  EXPECT_LE(double(differ), 0.05 * double(kN));
+}
+
 TEST(Segment, PolarLabellingAlsoPartitions) {
   SegmentParams params;
   params.labelling = Labelling::polar;

@@ -26,7 +26,11 @@
 // which is a fraction of about 0.3 * pixel / w of the points.
 //
 // Limits: images are at most kMaxImageSide pixels a side (for a larger layer the pixel grows and
-// RingMeasure::pixel_mm says so); the closing half-size is at most kMaxClosingPx pixels.
+// RingMeasure::pixel_mm says so); the closing half-size is at most kMaxClosingPx pixels. The work
+// is bounded by the points too (issue 15): an image over kFreeImagePixels gets at most
+// kMaxPixelsPerPoint pixels per point of the layer, the pixel growing to fit, so that a large part
+// scanned sparsely (a 9 m radome at 12 mm spacing) does not cost 67 M pixels per layer. Neither
+// limit binds at the default 0.25 mm pixel on a layer up to 1 m across (the sample radome's 900 mm).
 
 #include <cstdint>
 #include <span>
@@ -38,6 +42,8 @@ namespace cleanpath {
 
 inline constexpr int kMaxImageSide = 8192;
 inline constexpr int kMaxClosingPx = 64;
+inline constexpr double kFreeImagePixels = 4096.0 * 4096.0;
+inline constexpr double kMaxPixelsPerPoint = 1024;
 /// Most sectors a layer may have (segment() throws beyond).
 inline constexpr int kMaxSectors = 65534;  // labels are 16-bit (0 = empty)
 
