@@ -151,13 +151,7 @@ struct Cell {
                                   "--noise", "0.3", "--outliers", "0.01", "--holes", "2", "--pose", "identity"});
     EXPECT_EQ(r.exit_code, 0) << r.err;
     calib = t / "demo/calib.yaml";
-    test::write_bytes(calib,
-                      "scan_to_robot:\n"
-                      "  - [-0.999999, 0.00101104, 0.000331104, 2200]\n"
-                      "  - [-0.00101122, -1, 0.000034034, -0.0950298]\n"
-                      "  - [0.000331193, 0.000033379, 1, 25.4204]\n"
-                      "  - [0, 0, 0, 1]\n"
-                      "rms_mm: 0.04\n");
+    test::write_bytes(calib, test::kSampleCellCalibration);
   }
   /// `plan SCAN -o OUT` in the sample cell with extra arguments.
   test::CliResult plan(const fs::path& scan_file, const fs::path& out, std::vector<std::string> extra = {}) const {

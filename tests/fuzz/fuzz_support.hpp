@@ -20,6 +20,17 @@
 
 namespace cleanpath::fuzz {
 
+/// File content in a reader's message is quote()d (issue 15): nothing in the raw message (before
+/// Error::what()'s printable(), which would hide it) that quote() would escape.
+inline void check_message(const Error& e) {
+  const std::string& m = e.message();
+  const std::string q = quote(m, m.size());
+  if (q.size() != m.size() + 2 || q.compare(1, m.size(), m) != 0) {
+    std::fprintf(stderr, "fuzz: a control character or bad UTF-8 in the message: %s\n", q.c_str());
+    std::abort();
+  }
+}
+
 /// Writes the input to this process's scratch file with extension `ext` (".ply", ...).
 inline std::filesystem::path input_file(const std::uint8_t* data, std::size_t size, const std::string& ext) {
   static const std::filesystem::path dir = [] {

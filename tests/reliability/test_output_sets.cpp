@@ -80,13 +80,7 @@ struct Cell {
                             "0.3", "--pose", "identity"});
     EXPECT_EQ(r.exit_code, 0) << r.err;
     calib = t / "calib.yaml";
-    write_bytes(calib,
-                "scan_to_robot:\n"
-                "  - [-0.999999, 0.00101104, 0.000331104, 2200]\n"
-                "  - [-0.00101122, -1, 0.000034034, -0.0950298]\n"
-                "  - [0.000331193, 0.000033379, 1, 25.4204]\n"
-                "  - [0, 0, 0, 1]\n"
-                "rms_mm: 0.04\n");
+    write_bytes(calib, kSampleCellCalibration);
   }
   std::vector<std::string> plan_args(const fs::path& out, bool quiet = true) const {
     std::vector<std::string> a = {"plan", scan.string(), "-o", out.string(), "--no-timestamp",

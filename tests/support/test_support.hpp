@@ -63,6 +63,17 @@ pid_t spawn_cli(const std::vector<std::string>& args, const std::filesystem::pat
 void write_bytes(const std::filesystem::path& path, const std::string& bytes);
 std::string read_bytes(const std::filesystem::path& path);
 
+/// The demo's sample cell (cmd_demo.cpp): its part-to-robot transform as a calib.yaml, for a scan
+/// synthesised in the shape frame (`synth radome --pose identity`); the demo's own calibration is
+/// this one plus 0.04 mm of fitted noise.
+inline constexpr const char* kSampleCellCalibration =
+    "scan_to_robot:\n"
+    "  - [-0.999999, 0.00101104, 0.000331104, 2200]\n"
+    "  - [-0.00101122, -1, 0.000034034, -0.0950298]\n"
+    "  - [0.000331193, 0.000033379, 1, 25.4204]\n"
+    "  - [0, 0, 0, 1]\n"
+    "rms_mm: 0.04\n";
+
 }  // namespace cleanpath::test
 
 /// Skips the test with a message when the shared file is absent (a user's clone).
