@@ -68,7 +68,7 @@ class KeyScanner : public YAML::EventHandler {
     if (!fresh)
       throw Error(origin_,
                   fmt::format("key '{}' appears twice (lines {} and {}); only one would count",
-                              escape_for_message(full), it->second, line(m)),
+                              printable(full), it->second, line(m)),
                   Location::line(line(m)));
   }
   // A node ended: in a map, key and value alternate.
@@ -110,23 +110,10 @@ void check_yaml_keys(const std::string& text, const std::filesystem::path& origi
     while (parser.HandleNextDocument(scanner)) {
     }
   } catch (const YAML::Exception& e) {
-    throw Error(origin, "not valid YAML: " + escape_for_message(e.msg),
+    throw Error(origin, "not valid YAML: " + printable(e.msg),
                 Location::line(static_cast<std::uint64_t>(e.mark.line + 1)));
   }
 }
 
-std::string escape_for_message(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (const char ch : s) {
-    const auto u = static_cast<unsigned char>(ch);
-    if (ch == '\n') out += "\\n";
-    else if (ch == '\r') out += "\\r";
-    else if (ch == '\t') out += "\\t";
-    else if (u < 0x20 || u == 0x7f) out += fmt::format("\\x{:02x}", u);
-    else out += ch;
-  }
-  return out;
-}
 
 }  // namespace cleanpath

@@ -30,7 +30,7 @@ struct Ctx {
   std::string key;
   /// One line, whatever the key or value held (a newline in a YAML key or value is shown as \n).
   [[noreturn]] void bad(const std::string& what) const {
-    throw Error(origin, escape_for_message(what), Location::at_key(escape_for_message(key)));
+    throw Error(origin, printable(what), Location::at_key(printable(key)));
   }
 };
 
@@ -573,7 +573,7 @@ const KeyDef& find_key(const std::string& name, const std::string& origin) {
   std::string hint = (best && best_d <= std::max<std::size_t>(3, name.size() / 3))
                          ? fmt::format("; did you mean '{}'?", best->name)
                          : std::string("; see cleanpath job --print-default");
-  throw Error(origin, "unknown key" + hint, Location::at_key(escape_for_message(name)));
+  throw Error(origin, "unknown key" + hint, Location::at_key(printable(name)));
 }
 
 bool is_section(const std::string& name) {
@@ -640,7 +640,7 @@ void walk(JobConfig& job, const YAML::Node& node, const std::string& prefix, con
     for (const auto& kv : node) {
       // YAML allows maps and lists as keys ("? a: 1"); a job key is a plain name.
       if (!kv.first.IsScalar())
-        throw Error(origin, fmt::format("a key under '{}' is a {}, not a name", prefix.empty() ? "the top level" : escape_for_message(prefix),
+        throw Error(origin, fmt::format("a key under '{}' is a {}, not a name", prefix.empty() ? "the top level" : printable(prefix),
                                         kv.first.IsMap() ? "map" : kv.first.IsSequence() ? "list" : "null"),
                     Location::line(static_cast<std::uint64_t>(kv.first.Mark().line + 1)));
       const std::string key = kv.first.as<std::string>();
@@ -712,15 +712,15 @@ JobConfig load_job(const std::filesystem::path& path) {
 void apply_override(JobConfig& job, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw Error("--set", fmt::format("expected key=value, got '{}'", escape_for_message(assignment)));
+    throw Error("--set", fmt::format("expected key=value, got '{}'", printable(assignment)));
   const std::string key = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
   YAML::Node node;
   try {
     node = YAML::Load(value);
   } catch (const YAML::Exception& e) {
-    throw Error("--set", escape_for_message(fmt::format("value '{}' is not valid YAML: {}", value, e.msg)),
-                Location::at_key(escape_for_message(key)));
+    throw Error("--set", printable(fmt::format("value '{}' is not valid YAML: {}", value, e.msg)),
+                Location::at_key(printable(key)));
   }
   const KeyDef& k = find_key(key, "--set");
   k.set(job, node, Ctx{"--set", key});

@@ -12,8 +12,4 @@ namespace cleanpath {
 /// a second YAML document ("---" after a document), and for text that is not valid YAML.
 void check_yaml_keys(const std::string& text, const std::filesystem::path& origin);
 
-/// `s` with control characters and other bytes that would break one error line written out
-/// (newline -> \n, tab -> \t, ESC -> \x1b, DEL -> \x7f), for keys and values quoted in messages.
-std::string escape_for_message(const std::string& s);
-
 }  // namespace cleanpath
