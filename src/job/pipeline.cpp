@@ -19,12 +19,7 @@ double since(std::chrono::steady_clock::time_point t0) {
 
 void check_part_size(const PointCloud& cloud, const std::string& name, const PartSizeLimits& limits, bool check_max) {
   if (cloud.empty()) return;
-  Eigen::Vector3f lo = cloud.positions.front(), hi = lo;
-  for (const Eigen::Vector3f& p : cloud.positions) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  const double extent = (hi - lo).cast<double>().maxCoeff();
+  const double extent = bounding_box(cloud).extent().maxCoeff();
   if (extent >= limits.min_mm && (extent <= limits.max_mm || !check_max)) return;
   // Which unit would put the part in range? The file's numbers are extent / read_unit_mm.
   struct Unit {
