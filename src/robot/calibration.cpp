@@ -201,6 +201,11 @@ std::vector<PointPair> read_point_pairs(const fs::path& csv) {
       if (!std::isfinite(v[k]))
         throw Error(csv, fmt::format("field {} is not finite: '{}'", k + 1, shorten(f[static_cast<std::size_t>(k)])),
                     Location::line(line_no));
+      if (std::fabs(v[k]) > kMaxCoordinateMm)
+        throw Error(csv,
+                    fmt::format("field {} is {} mm, beyond {} km: not a coordinate in a robot cell (mistyped?)", k + 1,
+                                shorten(f[static_cast<std::size_t>(k)]), kMaxCoordinateMm / 1e6),
+                    Location::line(line_no));
     }
     pairs.push_back({Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5]), line_no});
   }
@@ -212,6 +217,10 @@ Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) { return orthogonal_p
 Calibration calibrate(const std::vector<PointPair>& pairs, const std::string& origin) {
   const std::size_t n = pairs.size();
   if (n < 3) bad(origin, fmt::format("needs at least 3 point pairs (not collinear), got {}", n), 0);
+  for (const PointPair& p : pairs)
+    if (!(std::max(p.cloud.cwiseAbs().maxCoeff(), p.robot.cwiseAbs().maxCoeff()) <= kMaxCoordinateMm))
+      bad(origin, fmt::format("a coordinate is beyond {} km: not a point in a robot cell (mistyped, or not mm?)", kMaxCoordinateMm / 1e6),
+          p.line);
   // Duplicates: the same cloud or robot point twice (a pair entered twice, or two different robot
   // points for one cloud point) adds nothing or contradicts itself.
   for (std::size_t j = 1; j < n; ++j) {
@@ -397,9 +406,13 @@ Eigen::Isometry3d parse_matrix4(const std::vector<double>& v, const std::string&
   if (r.determinant() <= 0)
     throw Error(o, fmt::format("the rotation part has determinant {:.6f}: a reflection, not a rotation (mirrored axes?)",
                                r.determinant()));
+  const Eigen::Vector3d shift = m.topRightCorner<3, 1>();
+  if (!(shift.cwiseAbs().maxCoeff() <= kMaxCoordinateMm))
+    throw Error(o, fmt::format("the translation ({}, {}, {}) mm is beyond {} km: not a robot cell (mistyped, or not mm?)",
+                               shift.x(), shift.y(), shift.z(), kMaxCoordinateMm / 1e6));
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.linear() = nearest_rotation(r);
-  t.translation() = m.topRightCorner<3, 1>();
+  t.translation() = shift;
   return t;
 }
 

@@ -167,6 +167,7 @@ const std::vector<Case> kTable = {
     {"job_robot_unknown.yaml", {"job", "-c", "{in}"}, "IRB9999"},
     {"job_calibration_missing.yaml", {"plan", "-c", "{in}", "geo_plane.xyz", "-o", "{out}"}, "no_such_calib.yaml"},
     {"job_calibration_not_rigid.yaml", {"job", "-c", "{in}"}, "robot.calibration"},
+    {"job_calibration_far.yaml", {"job", "-c", "{in}"}, "robot.calibration = 1e+300 is out of range [-100000, 100000] mm"},
     // issue 15: every numeric key has a physical range, checked when the job loads (1e300, -1e300,
     // 1e20, beyond int, 0 where positive); integers are parsed without overflow
     {"job_rep_rate_huge.yaml", {"job", "-c", "{in}"}, "laser.rep_rate_khz = 1e+300 is out of range [1, 10000] kHz"},
@@ -233,6 +234,7 @@ const std::vector<Case> kTable = {
     // ---- calibration point pairs ----
     {"calib_two_pairs.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "at least 3"},
     {"calib_collinear.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "collinear"},
+    {"calib_huge_coordinate.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "field 5 is 122222222222222222222222222222222222222"},
     {"calib_duplicate.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "duplicate"},
     {"calib_bad_number.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "zero"},
     {"calib_short_row.csv", {"calibrate", "{in}", "-o", "{out}/calib.yaml"}, "line 3"},

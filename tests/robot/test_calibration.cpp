@@ -412,6 +412,40 @@ TEST(Calibration, ParseMatrix4ValidatesAndOrthonormalises) {
   auto nan = kPaper;
   nan[5] = std::nan("");
   rejects(nan, "not finite");
+  auto far = kPaper;
+  far[7] = 2e6;  // 2 km: no robot cell; an exponent typo away from overflowing the transforms
+  rejects(far, "beyond 1 km");
+  far[7] = 0.9e6;  // within the bound: accepted
+  EXPECT_NO_THROW(parse_matrix4(far, "job.yaml"));
+}
+
+// A coordinate beyond 1 km (found by fuzzing: 1.2e170 made the fit's RMS infinite) is refused, in
+// the CSV naming its line, and from the library; a cell 100 m from the scan frame still fits.
+TEST(Calibration, CoordinatesBeyondAKilometreAreRefused) {
+  Eigen::Isometry3d far = paper_truth();
+  far.translation() = Eigen::Vector3d(1e5, -2e4, 3e3);
+  const Calibration ok = calibrate(make_pairs(far, 0.0));
+  EXPECT_LT(ok.rms_mm, 1e-6);
+  EXPECT_LT((ok.scan_to_robot.matrix() - far.matrix()).cwiseAbs().maxCoeff(), 1e-6);
+
+  auto pairs = make_pairs(paper_truth(), 0.0);
+  pairs[3].robot.y() = 1.2e170;
+  try {
+    calibrate(pairs, "pairs.csv");
+    ADD_FAILURE() << "a 1e170 mm coordinate was fitted";
+  } catch (const Error& e) {
+    EXPECT_NE(e.message().find("beyond 1 km"), std::string::npos) << e.what();
+    EXPECT_EQ(e.location().value, pairs[3].line) << e.what();
+  }
+  TempDir dir;
+  write_bytes(dir / "far.csv", "cloud_x,cloud_y,cloud_z,robot_x,robot_y,robot_z\n1,0,0,1,2e6,1\n");
+  try {
+    read_point_pairs(dir / "far.csv");
+    ADD_FAILURE() << "a 2 km coordinate was read";
+  } catch (const Error& e) {
+    EXPECT_NE(e.message().find("field 5 is 2e6 mm, beyond 1 km"), std::string::npos) << e.what();
+    EXPECT_EQ(e.location().value, 2u) << e.what();
+  }
 }
 
 // ---- quality: refusing a calibration, with its likely cause ----

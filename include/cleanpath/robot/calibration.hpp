@@ -49,6 +49,10 @@ inline constexpr double kDuplicateMm = 0.01;
 inline constexpr double kCollinearRatio = 1e-3;
 /// Residuals below this never get flagged (they are measurement-noise free data's rounding).
 inline constexpr double kFlagFloorMm = 1e-3;
+/// Largest |coordinate| (mm) a point pair or a calibration translation may have: 1 km, far beyond
+/// any robot cell, and far below where the fit's sums of squares lose their precision or overflow
+/// (a mistyped 1e170 once gave an infinite RMS).
+inline constexpr double kMaxCoordinateMm = 1e6;
 
 /// Reads `cloud_x,cloud_y,cloud_z,robot_x,robot_y,robot_z` rows (mm). Fields are separated by
 /// commas, semicolons, spaces or tabs; blank lines and lines starting with '#' are skipped; the
