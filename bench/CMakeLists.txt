@@ -9,3 +9,6 @@ foreach(src IN LISTS CLEANPATH_BENCH_SOURCES)
   # Private headers too: bench_preprocess switches the AVX-512 kernels off (preprocess/simd.hpp).
   target_include_directories(${name} PRIVATE "${PROJECT_SOURCE_DIR}/src")
 endforeach()
+# A measurement, not a Google Benchmark: the plan's coverage on the simulator's true surface (issue 16).
+add_executable(true_coverage true_coverage.cpp)
+target_link_libraries(true_coverage PRIVATE cleanpath cleanpath_warnings)

@@ -12,12 +12,25 @@
 namespace cleanpath {
 namespace {
 
-/// One footprint: a rectangle in the focal plane of frame (o, x, y, z), x in [x0, x1], y in [-hy, hy].
+/// One footprint. Continuous mode: the area the galvo line sweeps over one move, between the plane
+/// through the start target's focal point normal to its travel axis (a0, n0) and the same plane of
+/// the end target (a1, n1): where the line is at those targets. Consecutive moves share their plane,
+/// so a curved ring has neither wedge gaps inside its turns nor double counts outside them (the
+/// robot's orientation is continuous through a target; so is the line). Across: |y| <= hy, depth |z|
+/// in the frame (o, x, y, z) of the move's midpoint. Step mode: the field x in [-hx, hx] at o.
 struct Footprint {
-  Eigen::Vector3d o, x, y, z, head;  // head: tool point Q (beam origin) at the footprint's centre
-  double x0 = 0, x1 = 0, hy = 0;
+  Eigen::Vector3d o = Eigen::Vector3d::Zero(), x = o, y = o, z = o;
+  Eigen::Vector3d a0 = o, n0 = o, a1 = o, n1 = o;  // continuous: start and end planes
+  double hx = 0, hy = 0, reach = 0;  // reach: radius about o holding the whole footprint
+  bool sweep = false;
   int pass = 0;
 };
+
+/// The travel axis of target t's frame, signed along the move direction d.
+Eigen::Vector3d travel_axis(const Eigen::Matrix3d& r, const Eigen::Vector3d& d) {
+  Eigen::Vector3d x = r.col(0);
+  return x.dot(d) < 0 ? Eigen::Vector3d(-x) : x;
+}
 
 }  // namespace
 
@@ -40,8 +53,11 @@ std::vector<std::uint16_t> footprint_counts(const PointCloud& samples, const Nei
     if (prm.mode == CleaningMode::step || t.dwell_s > 0) {
       if (t.dwell_s > 0) {
         ++pass;
-        fps.push_back({t.focus, r.col(0), r.col(1), r.col(2), t.position, -prm.field_w_mm / 2, prm.field_w_mm / 2,
-                       prm.line_mm / 2, pass});
+        Footprint fp;
+        fp.o = t.focus, fp.x = r.col(0), fp.y = r.col(1), fp.z = r.col(2);
+        fp.hx = prm.field_w_mm / 2, fp.hy = prm.line_mm / 2, fp.pass = pass;
+        fp.reach = std::sqrt(fp.hx * fp.hx + fp.hy * fp.hy + prm.focal_depth_mm * prm.focal_depth_mm);
+        fps.push_back(fp);
       }
       in_pass = false;
       continue;
@@ -64,8 +80,18 @@ std::vector<std::uint16_t> footprint_counts(const PointCloud& samples, const Nei
     if (x.norm() < 1e-9) continue;
     x.normalize();
     const Eigen::Vector3d y = rm.col(2).cross(x);
-    const double half = 0.5 * x.dot(d);
-    fps.push_back({mid, x, y, rm.col(2), mid - prm.focal_mm * rm.col(2), -half, half, prm.line_mm / 2, pass});
+    Footprint fp;
+    fp.o = mid, fp.x = x, fp.y = y, fp.z = rm.col(2);
+    fp.sweep = true;
+    fp.a0 = a.focus, fp.n0 = travel_axis(a.orientation.toRotationMatrix(), d);
+    fp.a1 = t.focus, fp.n1 = travel_axis(r, d);
+    fp.hx = 0.5 * len, fp.hy = prm.line_mm / 2, fp.pass = pass;
+    // The end planes lean from the chord's normal plane by up to dev: the footprint reaches that much
+    // further along the chord at the line's ends.
+    const double dev = std::acos(std::clamp(std::min(fp.n0.dot(d) / len, fp.n1.dot(d) / len), -1.0, 1.0));
+    const double along = fp.hx + (fp.hy + prm.focal_depth_mm) * std::tan(std::min(dev, 1.2));
+    fp.reach = std::sqrt(along * along + fp.hy * fp.hy + prm.focal_depth_mm * prm.focal_depth_mm);
+    fps.push_back(fp);
   }
   const int passes = pass + 1;
 
@@ -79,13 +105,12 @@ std::vector<std::uint16_t> footprint_counts(const PointCloud& samples, const Nei
       auto& hv = hits[static_cast<std::size_t>(pi)];
       for (std::size_t f = first[static_cast<std::size_t>(pi)]; f < fps.size() && fps[f].pass == pi; ++f) {
         const Footprint& fp = fps[f];
-        const double hx = std::max(std::fabs(fp.x0), std::fabs(fp.x1));
-        const double rad = std::sqrt(hx * hx + fp.hy * fp.hy + prm.focal_depth_mm * prm.focal_depth_mm);
-        for (const Neighbour& nb : index.radius(fp.o, rad)) {
+        for (const Neighbour& nb : index.radius(fp.o, fp.reach)) {
           const Eigen::Vector3d p = samples.positions[nb.index].cast<double>();
           const Eigen::Vector3d v = p - fp.o;
-          const double ax = v.dot(fp.x), ay = v.dot(fp.y), az = v.dot(fp.z);
-          if (ax < fp.x0 || ax >= fp.x1 || std::fabs(ay) > fp.hy || std::fabs(az) > prm.focal_depth_mm) continue;
+          const double ay = v.dot(fp.y), az = v.dot(fp.z);
+          if (std::fabs(ay) > fp.hy || std::fabs(az) > prm.focal_depth_mm) continue;
+          if (fp.sweep ? ((p - fp.a0).dot(fp.n0) < 0 || (p - fp.a1).dot(fp.n1) >= 0) : std::fabs(v.dot(fp.x)) > fp.hx) continue;
           // Incidence against the beam's central axis (the galvo's own scan angle is part of the
           // process tuned on a flat test piece; what the part's curvature adds is what counts).
           if (-fp.z.dot(samples.normals[nb.index].cast<double>()) < cos_max) continue;

@@ -227,7 +227,8 @@ TEST(PlanMetrics, CycleTimeAndEfficiencyAddUp) {
   // Honest efficiency: the area the footprint really covers, over the cell's cycle (one region here:
   // no part turns) and over the laser-on time.
   EXPECT_NEAR(m.covered_area_m2, s.result.coverage.covered_area_m2, 1e-12);
-  EXPECT_LT(m.covered_area_m2, s.scan.truth.shape.area_mm2() * 1e-6);
+  // At most the part's area, within the model's area accuracy (1 %, test_true_coverage).
+  EXPECT_LT(m.covered_area_m2, 1.01 * s.scan.truth.shape.area_mm2() * 1e-6);
   EXPECT_NEAR(m.cell_cycle_time_s, m.cycle_time_s, 1e-9);
   EXPECT_NEAR(m.efficiency_m2_per_h, m.covered_area_m2 / t * 3600, 1e-9 * m.efficiency_m2_per_h);
   EXPECT_NEAR(m.laser_on_rate_m2_per_h, m.covered_area_m2 / on * 3600, 1e-9 * m.laser_on_rate_m2_per_h);

@@ -92,6 +92,65 @@ TEST(Coverage, TwoRingsOverlapAndAGapIsMeasured) {
   EXPECT_NEAR(r.max_gap_mm, 2 * 170, 2 * 3.5);
 }
 
+// The swept line on a cone (a straight meridian: every point of the 100 mm line is in focus and at 0
+// degrees): a ring of targets 40 mm apart must cover the whole band |s - s0| < h/2 - 1 mm (the
+// across-track limit is taken in each move's midpoint frame) and nothing beyond h/2 + 1 mm. The
+// line is where the head puts it at each target, so consecutive moves meet on one plane: with the
+// chord's own end planes instead, the wedge inside every turn (sin(slope) x s x turn angle, 1.6 mm
+// at the line's end here) went uncovered, which cost the plans 6-13 points of coverage.
+TEST(Coverage, TheSweptLineLeavesNoWedgesInsideTheTurnsOfACone) {
+  const double slope = 60 * kPi / 180;  // wall angle from the axis' normal plane
+  const double r0 = 400, s0 = 150;      // base radius; the ring's meridian position
+  const auto at = [&](double sm, double a) {
+    const double r = r0 - sm * std::cos(slope), z = sm * std::sin(slope);
+    return Eigen::Vector3d(r * std::cos(a), r * std::sin(a), z);
+  };
+  const auto normal = [&](double a) {
+    return Eigen::Vector3d(std::sin(slope) * std::cos(a), std::sin(slope) * std::sin(a), std::cos(slope));
+  };
+  PointCloud samples;
+  std::vector<double> sv;
+  for (double sm = 60; sm <= 240; sm += 1.0) {
+    const double r = r0 - sm * std::cos(slope);
+    const int na = static_cast<int>(2 * kPi * r / 2.0);
+    for (int k = 0; k < na; ++k) {
+      const double a = 2 * kPi * k / na;
+      samples.positions.push_back(at(sm, a).cast<float>());
+      samples.normals.push_back(normal(a).cast<float>());
+      sv.push_back(sm);
+    }
+  }
+  const double rr = r0 - s0 * std::cos(slope);
+  const int n = static_cast<int>(std::ceil(2 * kPi * rr / 40));
+  Path p;
+  for (int k = 0; k <= n; ++k) {
+    const double a = 2 * kPi * k / n;
+    Eigen::Matrix3d r;
+    r.col(2) = -normal(a);
+    r.col(0) = Eigen::Vector3d(-std::sin(a), std::cos(a), 0);
+    r.col(1) = r.col(2).cross(r.col(0));
+    Target t;
+    t.focus = at(s0, a);
+    t.position = t.focus - 300 * r.col(2);
+    t.orientation = Eigen::Quaterniond(r);
+    t.kind = TargetKind::clean;
+    t.laser = k > 0;
+    p.targets.push_back(t);
+  }
+  const NeighbourIndex index(samples);
+  const std::vector<std::uint16_t> cnt = footprint_counts(samples, index, p, CoverageParams{});
+  std::size_t inside = 0, missed = 0, beyond = 0, twice = 0;
+  for (std::size_t i = 0; i < sv.size(); ++i) {
+    const double d = std::fabs(sv[i] - s0);
+    if (d < 49) ++inside, missed += cnt[i] == 0, twice += cnt[i] > 1;
+    if (d > 51) beyond += cnt[i] > 0;
+  }
+  EXPECT_GT(inside, 20000u);
+  EXPECT_EQ(missed, 0u) << missed << " of " << inside << " samples of the band are not covered";
+  EXPECT_EQ(twice, 0u) << "one pass counts once";
+  EXPECT_EQ(beyond, 0u);
+}
+
 TEST(SafetyGate, FlagsStandoffIncidenceClearanceAndWorkspace) {
   const PointCloud c = cylinder(0, 200);
   const NeighbourIndex index(c);

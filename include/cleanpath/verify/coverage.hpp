@@ -12,8 +12,10 @@
 //
 // Footprint model (plan/process.hpp). Continuous mode: between consecutive laser-on targets the galvo
 // line of length h, along tool y (across the direction of travel), is swept along tool x; a surface
-// point p is in the footprint of that move when its along-track coordinate lies within the move, its
-// across-track coordinate within +-h/2, its depth (p - f) . z from the focal plane within
+// point p is in the footprint of that move when it lies between where the line is at the two targets
+// (the planes through their focal points normal to their travel axes: consecutive moves share one, so
+// a curved ring leaves no wedge gaps inside its turns, as the continuously turning head does not),
+// its across-track coordinate within +-h/2, its depth (p - f) . z from the focal plane within
 // +-focal_depth (an f-theta lens focuses on a plane), and the surface normal at p is within
 // max_incidence of the tool axis. The galvo's own scan angle (up to atan(h / 2L) = 9.5 deg at the
 // line's ends for h = 100, L = 300) is not counted: it is part of the process, tuned on a flat test
