@@ -13,6 +13,7 @@
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/file.hpp"
 #include "cleanpath/job/config.hpp"
+#include "cleanpath/job/pipeline.hpp"
 #include "cleanpath/segment/segment.hpp"
 #include "cleanpath/segment/slices_io.hpp"
 #include "command.hpp"
@@ -54,7 +55,7 @@ int run_segment(const SegmentArgs& a) {
     part = to_part_frame(scan, frame);
   }
   const auto t1 = Clock::now();
-  const Slices slices = naming_file(a.input, [&] { return segment(part, job.segment); });
+  const Slices slices = naming_file(a.input, [&] { return segment(part, segment_params(job)); });
   const auto t2 = Clock::now();
 
   // Everything is produced in memory first, so a failure leaves OUTDIR as it was.

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Core>
+
 #include "cleanpath/core/error.hpp"
 
 namespace cleanpath {
@@ -175,6 +177,7 @@ Profile measure_profile(const PointCloud& cloud, double bin_mm) {
   prof.s.assign(prof.z.size(), 0.0);
   for (std::size_t i = 1; i < prof.z.size(); ++i)
     prof.s[i] = prof.s[i - 1] + std::hypot(prof.z[i] - prof.z[i - 1], prof.r[i] - prof.r[i - 1]);
+  prof.base_arc = prof.z.size() > 2 && vz.front() > zmin ? prof.s[1] : 0.0;
   return prof;
 }
 
@@ -210,6 +213,103 @@ std::vector<Layer> adaptive_layers(const Profile& prof, const SegmentParams& par
     L.z_min = k == 0 ? prof.z_min() : prof.z_at_arc(k * pitch);
     L.z_max = k + 1 == count ? prof.z_max() : prof.z_at_arc((k + 1) * pitch);
     L.slant_mm = prof.arc_at(L.z_max) - prof.arc_at(L.z_min);
+  }
+  return layers;
+}
+
+namespace {
+
+/// The profile point (r, z) at arc length sq.
+Eigen::Vector2d profile_at(const Profile& prof, double sq) {
+  sq = std::clamp(sq, 0.0, prof.length());
+  return {lerp_at(prof.s, prof.r, sq), lerp_at(prof.s, prof.z, sq)};
+}
+
+/// Unit tangent (dr, dz) of the profile at arc length sq: the chord over +-w.
+Eigen::Vector2d profile_tangent(const Profile& prof, double sq, double w) {
+  const double S = prof.length();
+  double a = std::max(0.0, sq - w), b = std::min(S, sq + w);
+  if (b - a < 1e-9) a = std::max(0.0, b - 2 * w), b = std::min(S, a + 2 * w);
+  const Eigen::Vector2d d = profile_at(prof, b) - profile_at(prof, a);
+  return d.norm() > 0 ? Eigen::Vector2d(d.normalized()) : Eigen::Vector2d(0, 1);
+}
+
+}  // namespace
+
+Reach focus_reach(const Profile& prof, double s, int dir, const SegmentParams& params) {
+  const double S = prof.length();
+  const double w = std::max(5.0, 2 * prof.bin_mm);
+  const double depth = std::max(0.0, params.focal_depth_mm - kFocusAllowanceMm);
+  const double cos_max = std::cos(std::max(0.0, params.max_incidence_rad - kIncidenceAllowanceDeg * kPi / 180));
+  const double half = 0.5 * params.h_mm;
+  const Eigen::Vector2d pc = profile_at(prof, s);
+  const Eigen::Vector2d tc = profile_tangent(prof, s, w);
+  const Eigen::Vector2d nc(tc.y(), -tc.x());
+  constexpr double kStep = 0.5;
+  const double kTiltAllowance = std::tan(kTiltAllowanceDeg * kPi / 180);
+  Reach r;
+  for (double x = kStep;; x += kStep) {
+    const double sq = s + dir * x;
+    // The base: reaching the first measured vertex is reaching it (below is extrapolated).
+    if (sq <= std::min(prof.base_arc, s) || sq >= S) return {dir > 0 ? S - s : s, true};
+    const Eigen::Vector2d v = profile_at(prof, sq) - pc;
+    const double along = std::fabs(v.dot(tc));
+    if (along > half || std::fabs(v.dot(nc)) > depth - along * kTiltAllowance || profile_tangent(prof, sq, w).dot(tc) < cos_max)
+      return {x - kStep, false};
+    r.mm = x;
+  }
+}
+
+std::vector<Layer> focus_layers(const Profile& prof, const SegmentParams& params) {
+  const double S = prof.length();
+  check_layer_count(std::ceil(S / std::max(params.h_mm, 1e-9)), S, params, "meridian");
+  const double seam = std::max(0.0, params.seam_mm);
+  constexpr double kStep = 0.5;
+  std::vector<double> c, lo, hi;  // ring arc lengths and their reaches
+  double reached = 0;             // covered from the base up to here
+  bool base = true;
+  while (true) {
+    // The highest ring (scanning up from the covered edge) whose line still reaches back far enough.
+    double best = -1;
+    bool at_tip = false;
+    Reach best_down{}, best_up{};
+    for (double x = base ? 0.0 : std::max(0.0, reached - seam); x <= std::min(S, reached + params.h_mm); x += kStep) {
+      if (!base && lerp_at(prof.s, prof.r, x) < kMinRingRadiusMm) {  // no ring around the tip itself
+        at_tip = true;
+        break;
+      }
+      const Reach down = focus_reach(prof, x, -1, params);
+      const bool ok = base ? down.ends : x - down.mm <= reached - seam;
+      if (!ok) {
+        if (best >= 0) break;
+        continue;
+      }
+      best = x, best_down = down, best_up = focus_reach(prof, x, +1, params);
+      if (best_up.ends) break;  // this ring reaches the apex
+    }
+    if (best < 0 && at_tip) break;  // the rest of the tip is left to the coverage check (and its gate)
+    if (best < 0) {  // a crease: no ring reaches back; 1 mm on, the gap left to the coverage check
+      best = std::min(S, reached + 1.0);
+      best_down = focus_reach(prof, best, -1, params), best_up = focus_reach(prof, best, +1, params);
+    }
+    c.push_back(best), lo.push_back(best - best_down.mm), hi.push_back(best + best_up.mm);
+    check_layer_count(double(c.size()), S, params, "meridian");
+    if (best_up.ends || best + best_up.mm >= S) break;
+    reached = std::max(best + best_up.mm, reached + 1.0);
+    base = false;
+  }
+  const std::size_t n = c.size();
+  std::vector<Layer> layers(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    Layer& L = layers[k];
+    L.index = static_cast<int>(k);
+    const double b0 = k == 0 ? 0.0 : 0.5 * (hi[k - 1] + lo[k]);
+    const double b1 = k + 1 == n ? S : 0.5 * (hi[k] + lo[k + 1]);
+    L.z_min = k == 0 ? prof.z_min() : prof.z_at_arc(b0);
+    L.z_max = k + 1 == n ? prof.z_max() : prof.z_at_arc(b1);
+    L.slant_mm = prof.arc_at(L.z_max) - prof.arc_at(L.z_min);
+    L.ring_z = prof.z_at_arc(c[k]);
+    L.ring_r = lerp_at(prof.s, prof.r, c[k]);
   }
   return layers;
 }

@@ -89,9 +89,12 @@ void merge_in_layer(LayerWork& L, int layer, int min_points, std::vector<std::st
 Layering parse_layering(const std::string& name) {
   if (name == "paper") return Layering::paper;
   if (name == "adaptive") return Layering::adaptive;
-  fail("segment.layering must be 'paper' or 'adaptive' (got '" + name + "')");
+  if (name == "focus") return Layering::focus;
+  fail("segment.layering must be 'focus', 'adaptive' or 'paper' (got '" + name + "')");
 }
-std::string layering_name(Layering l) { return l == Layering::paper ? "paper" : "adaptive"; }
+std::string layering_name(Layering l) {
+  return l == Layering::paper ? "paper" : l == Layering::adaptive ? "adaptive" : "focus";
+}
 
 Labelling parse_labelling(const std::string& name) {
   if (name == "projection") return Labelling::projection;
@@ -112,6 +115,12 @@ void validate(const SegmentParams& p) {
   if (!(p.w_mm > 0) || !std::isfinite(p.w_mm))
     fail(fmt::format("segment.w_mm must be a positive length in mm (got {})", p.w_mm));
   if (p.min_points < 1) fail(fmt::format("segment.min_points must be at least 1 (got {})", p.min_points));
+  if (!(p.seam_mm >= 0 && p.seam_mm < p.h_mm))
+    fail(fmt::format("segment.seam_mm must be in [0, segment.h_mm) (got {})", p.seam_mm));
+  if (!(p.focal_depth_mm > 0) || !std::isfinite(p.focal_depth_mm))
+    fail(fmt::format("laser.focal_depth_mm must be a positive length in mm (got {})", p.focal_depth_mm));
+  if (!(p.max_incidence_rad > 0 && p.max_incidence_rad < kPi / 2))
+    fail(fmt::format("laser.max_incidence_deg must be in (0, 90) degrees (got {})", p.max_incidence_rad * 180.0 / kPi));
 }
 
 namespace {
@@ -165,7 +174,9 @@ Slices segment(const PointCloud& cloud, const SegmentParams& params) {
   const Profile prof = measure_profile(cloud, profile_bin_mm(params, cloud.size(), zmax - zmin));
   Slices out;
   out.layers =
-      params.layering == Layering::paper ? paper_layers(prof, params) : adaptive_layers(prof, params);
+      params.layering == Layering::paper      ? paper_layers(prof, params)
+      : params.layering == Layering::adaptive ? adaptive_layers(prof, params)
+                                              : focus_layers(params.meridian ? *params.meridian : prof, params);
   const std::size_t G = out.layers.size();
 
   std::vector<LayerWork> work(G);

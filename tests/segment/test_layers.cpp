@@ -111,5 +111,95 @@ TEST(Layers, TooManyLayersIsAnError) {
   }
 }
 
+// ---- focus layering (issue 16), against the analytic sphere ----
+
+/// The meridian of a hemisphere of radius R (base at z = 0, apex at z = R), every 0.25 mm of arc.
+Profile sphere_profile(double R) {
+  Profile p;
+  const double S = R * 3.14159265358979323846 / 2;
+  for (double s = 0;; s += 0.25) {
+    s = std::min(s, S);
+    p.z.push_back(R * std::sin(s / R));
+    p.r.push_back(R * std::cos(s / R));
+    p.s.push_back(s);
+    if (s >= S) break;
+  }
+  p.r.back() = 0;
+  p.bin_mm = 0.25;
+  return p;
+}
+
+// The line's reach on a sphere, from the geometry alone: at arc x from the ring the surface is
+// R (1 - cos(x/R)) behind the tangent plane and R sin(x/R) along it; the normal has turned x/R. The
+// reach is the smallest x where the depth exceeds d - allowance - along tan(tilt allowance), the
+// turn exceeds the incidence limit less its allowance, or `along` exceeds h/2.
+double sphere_reach(double R, const SegmentParams& p) {
+  const double tilt = std::tan(kTiltAllowanceDeg * kDeg);
+  const double turn = p.max_incidence_rad - kIncidenceAllowanceDeg * kDeg;
+  for (double x = 0;; x += 0.01) {
+    const double depth = R * (1 - std::cos(x / R)), along = R * std::sin(x / R);
+    if (along > p.h_mm / 2 || depth > p.focal_depth_mm - kFocusAllowanceMm - along * tilt || x / R > turn) return x;
+  }
+}
+
+TEST(FocusLayers, TheReachOnASphereIsTheAnalyticOne) {
+  for (const double R : {150.0, 405.0, 1000.0, 5000.0}) {  // focus-, focus-, focus- and length-limited
+    SCOPED_TRACE(R);
+    const Profile prof = sphere_profile(R);
+    const SegmentParams params;
+    const double expect = sphere_reach(R, params);
+    for (const double s : {0.3 * prof.length(), 0.5 * prof.length()}) {
+      // The step is 0.5 mm and each tangent the chord over +-5 mm (its error on a sphere is 0).
+      EXPECT_NEAR(focus_reach(prof, s, +1, params).mm, expect, 0.6) << "s " << s;
+      EXPECT_NEAR(focus_reach(prof, s, -1, params).mm, expect, 0.6) << "s " << s;
+    }
+    EXPECT_TRUE(focus_reach(prof, 3.0, -1, params).ends);  // the base is 3 mm away: reached
+  }
+  // Tighter optics, shorter reach: the depth of focus decides on a 405 mm sphere.
+  SegmentParams tight;
+  tight.focal_depth_mm = 1.0;
+  EXPECT_LT(focus_reach(sphere_profile(405), 300, +1, tight).mm, focus_reach(sphere_profile(405), 300, +1, {}).mm - 5);
+}
+
+TEST(FocusLayers, RingsReachTheBaseEachOtherBySeamAndTheApex) {
+  for (const double R : {405.0, 1000.0}) {
+    SCOPED_TRACE(R);
+    const Profile prof = sphere_profile(R);
+    SegmentParams params;
+    const auto layers = focus_layers(prof, params);
+    ASSERT_GE(layers.size(), 2u);
+    const double reach = sphere_reach(R, params);
+    double prev_top = 0;
+    for (std::size_t k = 0; k < layers.size(); ++k) {
+      const Layer& L = layers[k];
+      ASSERT_TRUE(std::isfinite(L.ring_z));
+      const double c = prof.arc_at(L.ring_z);
+      const double lo = c - focus_reach(prof, c, -1, params).mm, hi = c + focus_reach(prof, c, +1, params).mm;
+      if (k == 0) {
+        EXPECT_LE(lo, 0.5) << "the first ring reaches the base";
+      } else {
+        EXPECT_LE(lo, prev_top - params.seam_mm + 0.5) << "ring " << k << " overlaps ring " << k - 1 << " by the seam";
+        // No lower than it needs to be, but for the last: it goes as low as still reaching the
+        // apex (the largest ring that does: the gentlest for the robot's wrist).
+        if (k + 1 < layers.size()) {
+          EXPECT_GE(lo, prev_top - params.seam_mm - 1.0) << "ring " << k << " no lower than needed";
+        }
+      }
+      // The band the layer's points are cut to lies inside what its ring covers.
+      EXPECT_GE(prof.arc_at(L.z_min), lo - 0.5);
+      EXPECT_LE(prof.arc_at(L.z_max), hi + 0.5);
+      EXPECT_NEAR(L.ring_r, R * std::cos(c / R), 0.05);
+      prev_top = hi;
+    }
+    // The last ring reaches the apex, or the next one would be smaller than the smallest ring.
+    const Layer& last = layers.back();
+    const double c = prof.arc_at(last.ring_z);
+    EXPECT_TRUE(focus_reach(prof, c, +1, params).ends || R * std::cos((c + 0.5) / R) < kMinRingRadiusMm + 2 * reach);
+    // Pitch: 2 x reach - seam on a sphere, so about S / (2 reach - seam) rings.
+    const double expect = prof.length() / (2 * reach - params.seam_mm);
+    EXPECT_NEAR(double(layers.size()), expect, 0.15 * expect + 1.5);
+  }
+}
+
 }  // namespace
 }  // namespace cleanpath

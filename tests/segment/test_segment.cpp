@@ -43,9 +43,17 @@ void expect_partition(const Slices& s, std::size_t n, int min_points) {
   for (const std::int32_t id : s.point_slice) ASSERT_TRUE(id >= 0 && id < static_cast<int>(s.slices.size()));
 }
 
+/// The adaptive layering (equal slant height): the tests of the slice database's structure count
+/// its layers (the default focus layering has its own tests in test_layers.cpp).
+SegmentParams adaptive() {
+  SegmentParams p;
+  p.layering = Layering::adaptive;
+  return p;
+}
+
 TEST(Segment, EveryPointInExactlyOneSlice) {
   const PointCloud& cloud = paraboloid_cloud();
-  const Slices s = segment(cloud, {});
+  const Slices s = segment(cloud, adaptive());
   expect_partition(s, cloud.size(), 30);
   EXPECT_EQ(s.layers.size(), 14u);
   EXPECT_TRUE(s.merged_notes.empty()) << s.merged_notes.front();
@@ -236,7 +244,7 @@ TEST(Segment, OneSidedScanKeepsTheFullCircleSectors) {
   }
   PointCloud half = full;
   half.filter(keep);
-  const Slices a = segment(full, {}), b = segment(half, {});
+  const Slices a = segment(full, adaptive()), b = segment(half, adaptive());
   expect_partition(b, half.size(), 30);
   ASSERT_EQ(a.layers.size(), b.layers.size());
   for (std::size_t k = 0; k < a.layers.size(); ++k) {
@@ -318,7 +326,7 @@ TEST(Segment, PaperLayeringGivesHcosThetaBands) {
 }
 
 TEST(Segment, OverlapShrinksTheBandsAndSectors) {
-  SegmentParams params;
+  SegmentParams params = adaptive();
   params.overlap = 0.2;
   const Slices s = segment(paraboloid_cloud(), params);
   expect_partition(s, paraboloid_cloud().size(), 30);

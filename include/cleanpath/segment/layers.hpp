@@ -28,6 +28,9 @@ namespace cleanpath {
 struct Profile {
   std::vector<double> z, r, s;
   double bin_mm = 0;
+  /// Arc length of the first measured vertex: the profile below it is extrapolated down to the
+  /// lowest point (a few low points, a stand's edge), not measured.
+  double base_arc = 0;
 
   bool empty() const { return z.empty(); }
   double z_min() const { return z.front(); }
@@ -60,6 +63,43 @@ std::vector<Layer> paper_layers(const Profile& profile, const SegmentParams& par
 /// measured meridian (so no band exceeds the cleaning range), boundaries z_k = z(k p'); the apex
 /// cap is the last layer.
 std::vector<Layer> adaptive_layers(const Profile& profile, const SegmentParams& params);
+
+/// How far along the meridian (mm of arc; dir +1 towards the apex, -1 towards the base) a galvo
+/// line centred on the ring at arc length s, lying in the surface's tangent plane there, covers the
+/// surface: up to where the surface leaves +-(focal_depth - kFocusAllowanceMm - x tan kTiltAllowanceDeg) of that plane, turns
+/// by more than (max_incidence - kIncidenceAllowanceDeg), the line's half-length h/2 ends, or the
+/// profile ends (the base or the apex: then the reach is the whole way there, and `ends` is set).
+/// Measured on the profile polyline, each tangent the chord over +-max(5 mm, 2 bins).
+struct Reach {
+  double mm = 0;
+  bool ends = false;
+};
+Reach focus_reach(const Profile& profile, double s, int dir, const SegmentParams& params);
+
+/// What the focus layering leaves for the placement error of a ring: it plans with this much less
+/// depth of focus (the model's standoff error, max 0.15 mm against the true surface in the demo),
+/// less again x tan(kTiltAllowanceDeg) at x mm along the line (the tool axis' error against the
+/// true normal, 0.1-0.3 deg on a clean model: 0.2 mm at the line's end), and this much less
+/// incidence. (1 deg of tilt allowance raised the dome's overlap from 12 % to 36 % and did not
+/// help where a model is truly off: at a rim with outliers it was 26 deg off, see DEVELOPERS.md.)
+inline constexpr double kFocusAllowanceMm = 0.25;
+inline constexpr double kTiltAllowanceDeg = 0.25;
+inline constexpr double kIncidenceAllowanceDeg = 0.5;
+/// The smallest ring the focus layering plans (mm of radius): a smaller one turns the head a full
+/// revolution about the tool axis within a few centimetres of path, which no wrist follows smoothly
+/// (the demo cell's rings of 2-4 mm radius at an ogive's tip were unreachable).
+inline constexpr double kMinRingRadiusMm = 10.0;
+
+/// Focus layering (issue 16). Rings at arc lengths c_0 < c_1 < ...: c_0 the highest ring whose
+/// line reaches the base, each next one the highest whose line reaches back over the previous
+/// ring's upward reach by params.seam_mm, until a ring's line reaches the apex (the apex cap is
+/// then cleaned by a ring of small radius rather than left to a field that the tip's curvature
+/// puts out of focus) or the next ring would be smaller than kMinRingRadiusMm (what is left of the
+/// tip is then left to the coverage check). Layer k's band runs from the middle of its overlap with
+/// ring k-1 to the middle of its overlap with ring k+1; ring_z / ring_r record where its ring goes.
+/// Where the meridian bends so fast that even a ring at the previous reach leaves a gap (a crease),
+/// the ring goes 1 mm further and the gap is left to the coverage check.
+std::vector<Layer> focus_layers(const Profile& profile, const SegmentParams& params);
 
 /// The layer holding height z (points below the first boundary go to layer 0, above the last to
 /// the last layer). `layers` must be non-empty and contiguous.

@@ -9,7 +9,12 @@
 // Layering (paper 2.2.1, "Slicing in the Z-axis direction"):
 //  - Layering::paper: layer height dh = p * cos(theta) with p = h * (1 - overlap); G = ceil(H / dh)
 //    layers from the lowest to the highest point, points assigned by z.
-//  - Layering::adaptive (default, beyond the paper): the meridian profile r(z) is measured from the
+//  - Layering::focus (default, beyond the paper; segment/layers.hpp focus_layers): each layer's
+//    ring is placed where the galvo line, centred on it, reaches the previous ring's reach less a
+//    seam margin while staying in focus and within the incidence limit along the measured
+//    meridian; the pitch follows the meridian's curvature, and rings shrink towards the apex until
+//    one reaches the tip.
+//  - Layering::adaptive (beyond the paper): the meridian profile r(z) is measured from the
 //    cloud (segment/layers.hpp) and the boundaries are placed at equal slant height (arc length
 //    along the meridian) p' = S / ceil(S / p) <= p, where S is the meridian length from the base
 //    to the apex. Equal bands (rather than bands of exactly p plus a sliver at the apex) keep every
@@ -38,13 +43,16 @@
 
 #include <cstdint>
 #include <string>
+#include <limits>
 #include <vector>
 
 #include "cleanpath/cloud/point_cloud.hpp"
 
 namespace cleanpath {
 
-enum class Layering { paper, adaptive };
+struct Profile;  // segment/layers.hpp
+
+enum class Layering { paper, adaptive, focus };
 enum class Labelling { projection, polar };
 
 /// "paper" | "adaptive"; throws Error naming the key segment.layering otherwise.
@@ -55,7 +63,7 @@ Labelling parse_labelling(const std::string& name);
 std::string labelling_name(Labelling l);
 
 struct SegmentParams {
-  Layering layering = Layering::adaptive;
+  Layering layering = Layering::focus;
   double h_mm = 100.0;  ///< laser cleaning range along the meridian (band slant height)
   double theta_rad = 36.87 * 3.14159265358979323846 / 180.0;  ///< paper mode only: the paper's experiment
   double overlap = 0.0;  ///< 0 <= overlap < 1: fraction of h and w shared by neighbours
@@ -67,6 +75,16 @@ struct SegmentParams {
   double w_mm = 100.0;  ///< horizontal (circumferential) cleaning range
   int min_points = 30;  ///< fewer points than this cannot carry a plane fit: merged
   Labelling labelling = Labelling::projection;
+  /// Focus layering (layers.hpp focus_layers): the laser's depth of focus (+-, laser.focal_depth_mm),
+  /// incidence limit (laser.max_incidence_deg) and the margin by which neighbouring bands overlap.
+  double focal_depth_mm = 2.0;
+  double max_incidence_rad = 10 * 3.14159265358979323846 / 180.0;
+  double seam_mm = 3.0;
+  /// Focus layering: the meridian the reach is computed on, when the caller has a better one than
+  /// the profile measured from the cloud (the pipeline passes its surface model's, the surface the
+  /// tool is oriented by: at a rim's flare the measured profile's kink and the model disagree).
+  /// Not owned; null: the measured profile.
+  const Profile* meridian = nullptr;
 };
 
 /// Throws Error (message naming the segment.* key and the value) when a parameter is out of range:
@@ -80,6 +98,10 @@ struct Layer {
   double circumference_mm = 0;  ///< W: from the ring's outer contour (see projection.hpp)
   int sectors = 0;              ///< n = ceil(W / w')
   double slant_mm = 0;          ///< meridian arc length of the band, from the measured profile
+  /// Focus layering: the height of the layer's ring (its cleaning points are placed on the surface
+  /// at this height, where the layering computed the line's reach). NaN: at the slice centroids.
+  double ring_z = std::numeric_limits<double>::quiet_NaN();
+  double ring_r = 0;            ///< the profile radius at ring_z
 };
 
 struct Slice {
