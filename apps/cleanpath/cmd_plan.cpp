@@ -98,6 +98,7 @@ std::vector<std::string> program_header(const JobResult& r, const JobConfig& job
   if (!r.safety.ok()) {
     // (The "WARNING: FORCED" line itself comes first in every file: Program::warning.)
     // The first violations (a program of thousands of comment lines helps nobody); all are in plan.json.
+    for (const std::string& f : r.safety.plan_failures) header.push_back(fmt::format("WARNING: {}", f));
     constexpr std::size_t kListed = 50;
     for (std::size_t i = 0; i < r.safety.violations.size() && i < kListed; ++i) {
       const Violation& v = r.safety.violations[i];
@@ -169,6 +170,11 @@ void print_gate_verdict(const JobResult& r, bool force) {
   const std::vector<std::string> names = program_target_names(r);
   if (verdict != Verdict::pass) {
     std::string s = fmt::format("safety gate: {}\n", r.safety.summary());
+    for (const std::string& f : r.safety.plan_failures) s += fmt::format("  {}\n", f);
+    if (!r.safety.plan_failures.empty()) {
+      for (std::size_t i = 0; i < r.uncovered.size() && i < 10; ++i) s += fmt::format("  uncovered: {}\n", describe(r.uncovered[i]));
+      if (r.uncovered.size() > 10) s += fmt::format("  ... {} more uncovered patches in plan.json\n", r.uncovered.size() - 10);
+    }
     for (std::size_t i = 0; i < r.safety.violations.size() && i < 10; ++i) {
       const Violation& v = r.safety.violations[i];
       s += fmt::format("  target {} {}: {}\n", target_label(names, v.target), v.check, v.detail);

@@ -223,11 +223,18 @@ const std::vector<KeyDef>& keys() {
        },
        [](const JobConfig& j) { return j.align.azimuth_ref ? vec(*j.align.azimuth_ref) : std::string("null"); }},
       // ---- segment (paper 2.2) ----
-      {"segment.layering", "height layers: adaptive (equal slant height h along the surface) or paper (dh = h cos theta)",
+      {"segment.layering", "height layers: focus (each ring where its line, in focus and within the incidence limit along the "
+       "measured meridian, reaches the previous one's by segment.seam_mm; rings shrink to the apex), adaptive (equal slant "
+       "height h along the surface) or paper (dh = h cos theta)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
-         j.segment.layering = as_enum<Layering>(n, c, {{"adaptive", Layering::adaptive}, {"paper", Layering::paper}});
+         j.segment.layering = as_enum<Layering>(
+             n, c, {{"focus", Layering::focus}, {"adaptive", Layering::adaptive}, {"paper", Layering::paper}});
        },
-       [](const JobConfig& j) { return std::string(j.segment.layering == Layering::paper ? "paper" : "adaptive"); }},
+       [](const JobConfig& j) { return layering_name(j.segment.layering); }},
+      {"segment.seam_mm", "focus layering: how far neighbouring rings' lines overlap along the meridian (mm), for the error of "
+       "a ring's placement (the surface model's standoff and the profile's bin); [0, 50] mm",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.seam_mm = number(n, c, {0, 50, "mm"}); },
+       [](const JobConfig& j) { return num(j.segment.seam_mm); }},
       {"segment.h_mm", "laser cleaning range h: slant height of a layer (mm); [10, 1000] mm (a galvo head's line is 10-500 mm)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.segment.h_mm = number(n, c, {10, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.segment.h_mm); }},
@@ -468,6 +475,11 @@ const std::vector<KeyDef>& keys() {
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.turntable = as_bool(n, c); },
        [](const JobConfig& j) { return std::string(j.robot.turntable ? "true" : "false"); }},
       // ---- safety gate (verify/validation.hpp) ----
+      {"safety.min_coverage", "the coverage gate: the least share of the measured surface the plan must cover (on the surface model, "
+       "with the footprint model of verify/coverage.hpp); below it the plan is refused (exit 3) with the uncovered patches listed; "
+       "[0, 1] (0 turns the gate off)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.min_coverage = number(n, c, {0, 1}); },
+       [](const JobConfig& j) { return num(j.safety.min_coverage); }},
       {"safety.standoff_tol_mm", "largest focal-point distance from the measured surface at a cleaning target (mm); [0.01, 100] mm",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.standoff_tol_mm = number(n, c, {0.01, 100, "mm"}); },
        [](const JobConfig& j) { return num(j.safety.standoff_tol_mm); }},

@@ -85,17 +85,24 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   r.part = to_part_frame(r.pre.cloud, r.frame);
   r.stages.push_back({"align", r.pre.cloud.size(), r.part.size(), since(t0)});
 
-  t0 = Clock::now();
-  r.slices = segment(r.part, job.segment);
-  r.stages.push_back({"segment", r.part.size(), r.slices.slices.size(), since(t0)});
-
-  // One surface model of the part for the planner and the verifier (plan/surface_model.hpp).
+  // One surface model of the part for the segmentation's focus layering, the planner and the
+  // verifier (plan/surface_model.hpp).
   t0 = Clock::now();
   r.index = std::make_unique<NeighbourIndex>(r.part);
   SurfaceModelParams mp;
   mp.bridge_gap_mm = plan_params.bridge_gap_mm;
   r.model = std::make_unique<SurfaceModel>(r.part, *r.index, mp);
   plan_params.model = r.model.get();
+  const double model_s = since(t0);
+
+  t0 = Clock::now();
+  SegmentParams segp = segment_params(job);
+  const Profile meridian = model_profile(*r.model);
+  segp.meridian = &meridian;
+  r.slices = segment(r.part, segp);
+  r.stages.push_back({"segment", r.part.size(), r.slices.slices.size(), since(t0)});
+
+  t0 = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(model_s));
   r.plan = plan_path(r.part, *r.index, r.slices, plan_params);
   r.stages.push_back({"plan", r.slices.slices.size(), r.plan.path.targets.size(), since(t0)});
 
@@ -195,6 +202,17 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   sp.allow_unmeasured = job.plan.unscanned == UnscannedPolicy::revolve;
   r.safety = check_plan(r.part, *r.index, r.plan.path, r.coverage.target_standoff_mm, r.coverage.target_incidence_deg, rc,
                         r.part_to_robot, sp, r.model.get(), &r.coverage.target_measured);
+  // The coverage gate (issue 16): every patch cleaned once, or the plan is refused with the patches named.
+  r.uncovered = uncovered_patches(r.coverage);
+  if (r.coverage.measured_area_m2 > 0 && r.coverage.coverage_fraction < job.safety.min_coverage) {
+    double listed = 0;
+    for (const UncoveredPatch& p : r.uncovered) listed += p.area_mm2;
+    r.safety.plan_failures.push_back(fmt::format(
+        "coverage {:.2f} % of the measured surface is below safety.min_coverage {:.2f} %: {:.1f} cm2 uncovered in {} patch{} "
+        "(the largest {})",
+        100 * r.coverage.coverage_fraction, 100 * job.safety.min_coverage, listed / 100, r.uncovered.size(),
+        r.uncovered.size() == 1 ? "" : "es", r.uncovered.empty() ? std::string("none") : describe(r.uncovered.front())));
+  }
   r.stages.push_back({"verify", r.plan.path.targets.size(), r.safety.violations.size(), since(t0)});
   return r;
 }
@@ -259,6 +277,41 @@ ToolData tool_data(const JobConfig& job) {
   t.mass_kg = job.tool.mass_kg;
   t.cog_mm = Eigen::Vector3d(0, 0, 0.5 * job.tool.head_length_mm);
   return t;
+}
+
+Profile model_profile(const SurfaceModel& model) {
+  // Heights every 0.25 mm from the base plane to the model's top; closed on the axis at the top.
+  Profile p;
+  const double z0 = model.base_z(), z1 = model.top_z();
+  const int n = std::max(2, static_cast<int>(std::ceil((z1 - z0) / 0.25)));
+  for (int i = 0; i <= n; ++i) {
+    const double z = i == n ? z1 : z0 + (z1 - z0) * i / n;
+    const double r = model.radius_at(z);
+    if (!std::isfinite(r)) continue;
+    p.z.push_back(z);
+    p.r.push_back(r);
+  }
+  if (p.z.empty()) fail("segment: the surface model has no meridian");
+  // The model ends where its data ends (a few mm off the axis at a pointed tip): the last
+  // segment continued to the axis, as the measured profile closes at the apex (no flat top).
+  if (p.r.back() > 0) {
+    const std::size_t k = p.z.size() - 1;
+    double zt = p.z[k] + p.r[k];  // 45 degrees without a usable last segment
+    if (k > 0 && p.r[k - 1] > p.r[k] + 1e-9) zt = p.z[k] + p.r[k] * (p.z[k] - p.z[k - 1]) / (p.r[k - 1] - p.r[k]);
+    p.z.push_back(std::max(zt, p.z[k]));
+    p.r.push_back(0.0);
+  }
+  p.s.assign(p.z.size(), 0.0);
+  for (std::size_t i = 1; i < p.z.size(); ++i) p.s[i] = p.s[i - 1] + std::hypot(p.z[i] - p.z[i - 1], p.r[i] - p.r[i - 1]);
+  p.bin_mm = 0.25;
+  return p;
+}
+
+SegmentParams segment_params(const JobConfig& job) {
+  SegmentParams p = job.segment;
+  p.focal_depth_mm = job.plan.process.laser.focal_depth_mm;
+  p.max_incidence_rad = job.plan.process.laser.max_incidence_rad;
+  return p;
 }
 
 CoverageParams coverage_params(const JobConfig& job) {

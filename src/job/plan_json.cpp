@@ -69,14 +69,15 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
   for (const Layer& L : r.slices.layers) {
     json sl = json::array();
     for (const CleaningPoint& cp : plan.points) {
-      if (cp.layer != L.index) continue;
+      if (cp.layer != L.index || cp.slice < 0) continue;  // (slice -1: a point the planner added on a small ring)
       const Slice& s = r.slices.slices[static_cast<std::size_t>(cp.slice)];
       sl.push_back({{"id", s.id}, {"sector", s.sector}, {"points", s.points.size()}, {"area_mm2", s.area_mm2},
                     {"centroid", vec3(cp.centroid)}, {"cleaning_point", vec3(cp.point)}, {"normal", vec3(cp.normal)},
                     {"correction_mm", cp.correction_mm}});
     }
     layers.push_back({{"index", L.index}, {"z_min", L.z_min}, {"z_max", L.z_max}, {"slant_mm", L.slant_mm},
-                      {"circumference_mm", L.circumference_mm}, {"sectors", L.sectors}, {"slices", sl}});
+                      {"circumference_mm", L.circumference_mm}, {"sectors", L.sectors}, {"slices", sl},
+                      {"ring_z", std::isfinite(L.ring_z) ? json(L.ring_z) : json(nullptr)}});
   }
   j["layers"] = layers;
   json passes = json::array();
@@ -206,7 +207,18 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                     {"target_name", v.target < names.size() ? names[v.target] : std::string()},
                     {"check", v.check},
                     {"detail", v.detail}});
-  j["safety"] = {{"ok", r.safety.ok()}, {"summary", r.safety.summary()}, {"violations", viol}};
+  json patches = json::array();
+  for (const UncoveredPatch& u : r.uncovered)
+    patches.push_back({{"area_mm2", u.area_mm2},
+                       {"centre", json::array({u.centre.x(), u.centre.y(), u.centre.z()})},
+                       {"azimuth_deg", json::array({u.azimuth_begin_deg, u.azimuth_end_deg})},
+                       {"z_mm", json::array({u.z_min_mm, u.z_max_mm})}});
+  j["safety"] = {{"ok", r.safety.ok()},
+                 {"summary", r.safety.summary()},
+                 {"violations", viol},
+                 {"plan_failures", r.safety.plan_failures},
+                 {"min_coverage", job.safety.min_coverage}};
+  j["uncovered"] = patches;
   j["verdict"] = verdict_name(job_verdict(r, o.force));
   j["programs"] = programs_written(r, job, o.force);
   if (o.program) {

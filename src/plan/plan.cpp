@@ -45,6 +45,18 @@ Eigen::Matrix3d tool_frame(const Eigen::Vector3d& n, const Eigen::Vector3d& trav
   return r;
 }
 
+/// The direction of travel that orients the galvo line at a ring's station: the azimuthal direction
+/// at the surface point u (signed along the curve's derivative), so that the line lies along the
+/// meridian, across the band, as the layering assumed (segment/layers.hpp). The curve's own tangent
+/// carries the tool points' noise (a normal 0.1 deg off moves a tool point 0.5 mm at L = 300) and
+/// bent 6-10 deg at the ends of open arcs, leaving a wedge at every region border. Near the axis
+/// (the azimuth undefined) the curve's tangent.
+Eigen::Vector3d ring_travel(const Eigen::Vector3d& u, const Eigen::Vector3d& derivative) {
+  Eigen::Vector3d az(-u.y(), u.x(), 0.0);
+  if (az.norm() < 1.0) return derivative;
+  return az.dot(derivative) < 0 ? Eigen::Vector3d(-az) : az;
+}
+
 /// Rotation about the part axis (z).
 Eigen::Matrix3d rot_z(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
 
@@ -238,10 +250,58 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
       const SurfaceModel::Projection mp = params.model->project(cp.point);
       cp.point = mp.point;
       cp.normal = mp.normal;
-      cp.correction_mm = (cp.point - cp.centroid).dot(cp.normal);
       double az = std::atan2(cp.point.y(), cp.point.x());
       if (az < 0) az += kTwoPi;
+      // Focus layering: the ring at the height the layering placed it (segment/layers.hpp), not
+      // at the slice centroid (which a band's curvature and its few sectors near the apex pull
+      // inwards and down: a one-sector cap's centroid is on the axis). Deviation from the paper.
+      if (cp.layer >= 0 && static_cast<std::size_t>(cp.layer) < slices.layers.size()) {
+        const Layer& L = slices.layers[static_cast<std::size_t>(cp.layer)];
+        if (std::isfinite(L.ring_z)) {
+          if (std::hypot(cp.centroid.x(), cp.centroid.y()) > 1e-6) az = std::atan2(cp.centroid.y(), cp.centroid.x());
+          if (az < 0) az += kTwoPi;
+          const SurfaceModel::Projection rp =
+              params.model->project(Eigen::Vector3d(L.ring_r * std::cos(az), L.ring_r * std::sin(az), L.ring_z));
+          cp.point = rp.point;
+          cp.normal = rp.normal;
+        }
+      }
+      cp.correction_mm = (cp.point - cp.centroid).dot(cp.normal);
       cp.azimuth = az;
+    }
+  }
+  // Focus layering: a ring near the apex has one to a few slices (n = ceil(W / w)), so most of its
+  // azimuth has no cleaning point, and an angular region holding none of them would get no arc
+  // there at all (the demo's top two rings lost 23-32 % that way). Points are added on the model
+  // at the ring's height, no more than kMaxRingGap apart, where the scan measured the surface (so
+  // that plan.unscanned still cuts the ring over what it did not). They have no slice (-1).
+  if (params.model && params.process.mode == CleaningMode::continuous) {  // (step mode: fields at the slices)
+    constexpr double kMaxRingGap = 10 * std::numbers::pi / 180;
+    const std::size_t given = plan.points.size();
+    for (const Layer& L : slices.layers) {
+      if (!std::isfinite(L.ring_z) || L.ring_r < 1.0) continue;
+      std::vector<double> az;
+      for (std::size_t i = 0; i < given; ++i)
+        if (plan.points[i].layer == L.index) az.push_back(plan.points[i].azimuth);
+      if (az.empty()) continue;
+      std::sort(az.begin(), az.end());
+      for (std::size_t k = 0; k < az.size(); ++k) {
+        const double a0 = az[k], gap = (k + 1 < az.size() ? az[k + 1] : az.front() + kTwoPi) - a0;
+        const int add = static_cast<int>(std::ceil(gap / kMaxRingGap - 1e-9)) - 1;
+        for (int j = 1; j <= add; ++j) {
+          double a = a0 + gap * j / (add + 1);
+          if (a >= kTwoPi) a -= kTwoPi;
+          const SurfaceModel::Projection mp =
+              params.model->project(Eigen::Vector3d(L.ring_r * std::cos(a), L.ring_r * std::sin(a), L.ring_z));
+          if (!params.model->measured(mp)) continue;
+          CleaningPoint cp;
+          cp.slice = -1, cp.layer = L.index, cp.sector = -1;
+          cp.centroid = cp.point = mp.point;
+          cp.normal = mp.normal;
+          cp.azimuth = a;
+          plan.points.push_back(cp);
+        }
+      }
     }
   }
   plan.rates = process_rates(params.process);
@@ -438,7 +498,7 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
           const Station& s = st[k % st.size()];
           const Eigen::Vector3d px = frames.empty() ? b.last_x() : Eigen::Vector3d(frames.back().col(0));
           const bool have = !frames.empty() || b.has_x();
-          frames.push_back(tool_frame(s.normal, c.derivative(us[k]), have ? &px : nullptr));
+          frames.push_back(tool_frame(s.normal, ring_travel(s.surface, c.derivative(us[k])), have ? &px : nullptr));
         }
         const std::size_t spans = lp.closed && step_mode ? us.size() - 2 : us.size() - 1;
         // Entry: approach (first layer of the region) or transition (eq. 22).

@@ -1,5 +1,6 @@
 #include "cleanpath/verify/coverage.hpp"
 
+#include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -238,6 +239,71 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const SurfaceModel& mo
   }
   if (k) res.standoff_error_mm.rms = std::sqrt(s2 / double(k)), res.incidence_deg.rms = std::sqrt(i2 / double(k));
   return res;
+}
+
+std::vector<UncoveredPatch> uncovered_patches(const CoverageResult& cov) {
+  const SurfaceSamples& ss = cov.samples;
+  std::vector<std::uint32_t> un;  // uncovered measured samples
+  for (std::size_t i = 0; i < ss.positions.size(); ++i)
+    if (ss.measured[i] && i < cov.sample_count.size() && cov.sample_count[i] == 0) un.push_back(static_cast<std::uint32_t>(i));
+  if (un.empty()) return {};
+  PointCloud pc;
+  for (const std::uint32_t i : un) pc.positions.push_back(ss.positions[i]);
+  const NeighbourIndex idx(pc);
+  // Link distance: 1.6 x the typical sample spacing (sqrt of the mean area per sample).
+  double mean_area = 0;
+  for (const std::uint32_t i : un) mean_area += ss.area_mm2[i];
+  mean_area /= double(un.size());
+  const double link = 1.6 * std::sqrt(std::max(mean_area, 1e-6));
+  std::vector<int> comp(un.size(), -1);
+  std::vector<UncoveredPatch> patches;
+  std::vector<std::size_t> stack;
+  for (std::size_t seed = 0; seed < un.size(); ++seed) {
+    if (comp[seed] >= 0) continue;
+    const int id = static_cast<int>(patches.size());
+    UncoveredPatch p;
+    p.z_min_mm = 1e300, p.z_max_mm = -1e300;
+    std::vector<char> az_bin(360, 0);
+    comp[seed] = id;
+    stack.assign(1, seed);
+    while (!stack.empty()) {  // depth-first in index order: the same patches whatever the threads
+      const std::size_t k = stack.back();
+      stack.pop_back();
+      const std::uint32_t i = un[k];
+      const Eigen::Vector3d q = ss.positions[i].cast<double>();
+      p.area_mm2 += ss.area_mm2[i];
+      p.centre += ss.area_mm2[i] * q;
+      p.z_min_mm = std::min(p.z_min_mm, q.z()), p.z_max_mm = std::max(p.z_max_mm, q.z());
+      double a = std::atan2(q.y(), q.x()) * 180 / std::numbers::pi;
+      if (a < 0) a += 360;
+      az_bin[static_cast<std::size_t>(std::min(359.0, std::floor(a)))] = 1;
+      for (const Neighbour& nb : idx.radius(q, link))
+        if (comp[nb.index] < 0) comp[nb.index] = id, stack.push_back(nb.index);
+    }
+    p.centre /= p.area_mm2;
+    // The azimuth range: the complement of the longest run of empty degree bins.
+    int best = 0, best_end = 0;
+    for (int start = 0; start < 360; ++start) {
+      if (az_bin[static_cast<std::size_t>(start)] || !az_bin[static_cast<std::size_t>((start + 359) % 360)]) continue;
+      int len = 0;
+      while (len < 360 && !az_bin[static_cast<std::size_t>((start + len) % 360)]) ++len;
+      if (len > best) best = len, best_end = start + len;
+    }
+    p.azimuth_begin_deg = best_end % 360;
+    p.azimuth_end_deg = p.azimuth_begin_deg + (360 - best);
+    patches.push_back(p);
+  }
+  std::stable_sort(patches.begin(), patches.end(), [](const UncoveredPatch& a, const UncoveredPatch& b) {
+    if (a.area_mm2 != b.area_mm2) return a.area_mm2 > b.area_mm2;
+    return a.z_min_mm < b.z_min_mm;
+  });
+  return patches;
+}
+
+std::string describe(const UncoveredPatch& p) {
+  const double end = std::fmod(p.azimuth_end_deg, 360.0);
+  return fmt::format("{:.1f} cm2 at azimuth {:.0f}..{:.0f} deg{}, height {:.0f}..{:.0f} mm", p.area_mm2 / 100,
+                     p.azimuth_begin_deg, end, p.azimuth_end_deg > 360 ? " through 0" : "", p.z_min_mm, p.z_max_mm);
 }
 
 }  // namespace cleanpath

@@ -23,12 +23,14 @@ double segment_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, cons
 }  // namespace
 
 std::string SafetyReport::summary() const {
-  if (violations.empty()) return fmt::format("all {} targets pass", targets);
+  std::string plan;
+  for (const std::string& f : plan_failures) plan += fmt::format("{}{}", plan.empty() ? "" : "; ", f);
+  if (violations.empty()) return plan.empty() ? fmt::format("all {} targets pass", targets) : fmt::format("all {} targets pass; {}", targets, plan);
   std::map<std::string, std::size_t> n;
   for (const Violation& v : violations) ++n[v.check];
   std::string s;
   for (const auto& [k, c] : n) s += fmt::format("{}{} {}", s.empty() ? "" : ", ", c, k);
-  return fmt::format("{} violations on {} targets: {}", violations.size(), targets, s);
+  return fmt::format("{} violations on {} targets: {}{}{}", violations.size(), targets, s, plan.empty() ? "" : "; ", plan);
 }
 
 SafetyReport check_plan(const PointCloud& cloud, const NeighbourIndex& index, const Path& path,

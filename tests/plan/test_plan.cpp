@@ -133,6 +133,7 @@ TEST(PlanPath, EverySliceCleanedOnceAndCurvesPassThroughTheToolPoints) {
   for (const auto& [slice, count] : seen) EXPECT_EQ(count, 1) << "slice " << slice;
   const double L = s.job.plan.focal_mm;
   for (const CleaningPoint& cp : plan.points) {
+    if (cp.slice < 0) continue;  // a point the planner added on a small ring (plan.cpp): not a slice's
     ASSERT_TRUE(at.count(cp.slice));
     // eq. 18: Q = u + L n, exactly a target.
     EXPECT_LE((at[cp.slice]->position - (cp.point + L * cp.normal)).norm(), 1e-6);
@@ -253,7 +254,9 @@ TEST(PlanModes, StepModeDwellsAtEveryCleaningPoint) {
       ++dwells;
     }
   }
-  EXPECT_EQ(dwells, plan.points.size());
+  std::size_t slice_points = 0;  // (points the continuous plan added on small rings have no slice)
+  for (const CleaningPoint& cp : plan.points) slice_points += cp.slice >= 0;
+  EXPECT_EQ(dwells, slice_points);
 }
 
 TEST(PlanModes, RegionsAreOpenArcsBorderToBorder) {

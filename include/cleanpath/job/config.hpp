@@ -57,6 +57,7 @@ struct SafetyConfig {
   double max_incidence_deg = 10;
   double clearance_mm = 20;
   double max_calibration_rms_mm = 1;  ///< a calib.yaml recording a larger RMS is refused (check_calibration_limit)
+  double min_coverage = 0.995;  ///< the coverage gate: a plan covering less of the measured surface is refused
   std::optional<std::array<double, 6>> workspace;  ///< [xmin, ymin, zmin, xmax, ymax, zmax], robot frame
 };
 

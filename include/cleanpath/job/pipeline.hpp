@@ -16,6 +16,7 @@
 #include "cleanpath/preprocess/neighbours.hpp"
 #include "cleanpath/preprocess/preprocess.hpp"
 #include "cleanpath/robot/regions.hpp"
+#include "cleanpath/segment/layers.hpp"
 #include "cleanpath/segment/segment.hpp"
 #include "cleanpath/verify/coverage.hpp"
 #include "cleanpath/verify/validation.hpp"
@@ -53,6 +54,7 @@ struct JobResult {
   std::vector<double> layer_coverage;  ///< per layer (by height): covered share of its measured model area
   double apex_coverage = 0;            ///< the same for the top 5 % of the part's height
   UnscannedSummary unscanned;
+  std::vector<UncoveredPatch> uncovered;  ///< the measured surface no footprint covers, largest first
   UnscannedPolicy unscanned_policy = UnscannedPolicy::skip;  ///< plan.unscanned the plan followed
   SafetyReport safety;
   std::vector<StageStats> stages;  ///< every stage's points in/out and wall time, in order
@@ -62,6 +64,12 @@ struct JobResult {
 RobotSetup robot_setup(const JobConfig& job, const Frame& frame);
 /// The tool data of the programs.
 ToolData tool_data(const JobConfig& job);
+/// The meridian profile of the surface model (heights every 0.25 mm, closed on the axis), on which
+/// the focus layering plans its rings (segment/layers.hpp).
+Profile model_profile(const SurfaceModel& model);
+/// The segmentation's parameters: segment.*, with the laser's depth of focus and incidence limit
+/// (the focus layering's).
+SegmentParams segment_params(const JobConfig& job);
 /// The footprint model's parameters (verify/coverage.hpp) of the job.
 CoverageParams coverage_params(const JobConfig& job);
 /// The safety gate's parameters.

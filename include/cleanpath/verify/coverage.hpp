@@ -29,6 +29,7 @@
 // model normal, and `target_measured` whether the scan measured the surface under it. Nothing is
 // "unmeasured and not judged": a target far from every scan point is judged against the model.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "cleanpath/cloud/point_cloud.hpp"
@@ -69,6 +70,21 @@ struct CoverageResult {
   std::vector<double> target_incidence_deg;  ///< per target (NaN for non-clean targets)
   std::vector<std::uint8_t> target_measured;  ///< per target: the surface under its focal point was scanned
 };
+
+/// A connected region of measured model surface no footprint covers (the coverage gate's list).
+struct UncoveredPatch {
+  double area_mm2 = 0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< area-weighted mean of its samples (part frame)
+  double azimuth_begin_deg = 0, azimuth_end_deg = 0;  ///< end > begin (through 0 when end > 360)
+  double z_min_mm = 0, z_max_mm = 0;
+};
+/// The uncovered measured samples of `coverage`, joined into patches (samples within 1.6 sample
+/// spacings of each other), largest first (ties by position): every uncovered measured sample is in
+/// exactly one patch, so their areas add up to (1 - coverage_fraction) of the measured area.
+/// Deterministic.
+std::vector<UncoveredPatch> uncovered_patches(const CoverageResult& coverage);
+/// "12.5 cm2 at azimuth 45..52 deg, height 1050..1150 mm".
+std::string describe(const UncoveredPatch& patch);
 
 /// Footprint counts (file comment) of `path` on surface samples: `samples` holds their positions and
 /// unit outward normals, `sample_index` is over it. depth (optional): per sample, the depth from the

@@ -67,8 +67,10 @@ struct Violation {
 
 struct SafetyReport {
   std::vector<Violation> violations;  ///< ordered by target, then check
+  /// Failures of the plan as a whole (the coverage gate, job/pipeline.hpp), one line each.
+  std::vector<std::string> plan_failures;
   std::size_t targets = 0;
-  bool ok() const { return violations.empty(); }
+  bool ok() const { return violations.empty() && plan_failures.empty(); }
   /// Counts per check, e.g. "2 standoff, 1 clearance"; "all N targets pass" when ok.
   std::string summary() const;
 };
