@@ -1,6 +1,7 @@
-// cleanpath compare-layering SCAN: the paper's height layers (dh = h cos theta) against the adaptive
-// ones (equal slant height), on the same scan and job, side by side: layers, slices, coverage,
-// overlap, cycle time, efficiency. Shows what the adaptive layers buy (or cost) on this part.
+// cleanpath compare-layering SCAN: the paper's height layers (dh = h cos theta), the adaptive ones
+// (equal slant height) and the focus layering (rings spaced by the line's in-focus reach, issue 16),
+// on the same scan and job, side by side: layers, slices, coverage, apex coverage, overlap, cycle
+// time, laser-on rate and cell efficiency. Shows what each buys (or costs) on this part.
 #include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
@@ -24,19 +25,22 @@ int run_compare(const CompareArgs& a) {
   job.robot.scan_to_robot.reset();  // geometry only: no reachability
   const PointCloud scan = read_cloud(a.scan, to_read_options(a.read));
   nlohmann::json j = nlohmann::json::array();
-  std::string s = fmt::format("{:<10}{:>7}{:>8}{:>10}{:>10}{:>10}{:>11}{:>10}{:>10}\n", "layering", "layers", "slices",
-                              "coverage", "overlap", "gap mm", "cycle min", "m2/h", "incid.");
-  for (Layering l : {Layering::paper, Layering::adaptive}) {
+  job.safety.min_coverage = 0;  // every layering is compared, whatever the gate would say
+  std::string s = fmt::format("{:<10}{:>7}{:>8}{:>10}{:>8}{:>10}{:>10}{:>11}{:>10}{:>10}{:>10}\n", "layering", "layers",
+                              "slices", "coverage", "apex", "overlap", "gap mm", "cycle min", "on m2/h", "m2/h", "incid.");
+  for (Layering l : {Layering::paper, Layering::adaptive, Layering::focus}) {
     job.segment.layering = l;
     const JobResult r = run_pipeline(scan, job, a.scan);
     const PlanMetrics& m = r.plan.metrics;
-    s += fmt::format("{:<10}{:>7}{:>8}{:>9.2f}%{:>9.2f}%{:>10.1f}{:>11.1f}{:>10.2f}{:>10.2f}\n", layering_name(l),
-                     r.slices.layers.size(), r.slices.slices.size(), 100 * r.coverage.coverage_fraction,
-                     100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm, m.cycle_time_s / 60,
-                     m.efficiency_m2_per_h, r.coverage.incidence_deg.max);
+    s += fmt::format("{:<10}{:>7}{:>8}{:>9.2f}%{:>7.1f}%{:>9.2f}%{:>10.1f}{:>11.1f}{:>10.2f}{:>10.2f}{:>10.2f}\n",
+                     layering_name(l), r.slices.layers.size(), r.slices.slices.size(), 100 * r.coverage.coverage_fraction,
+                     100 * r.apex_coverage, 100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm, m.cycle_time_s / 60,
+                     m.laser_on_rate_m2_per_h, m.efficiency_m2_per_h, r.coverage.incidence_deg.max);
     j.push_back({{"layering", layering_name(l)},
                  {"layers", r.slices.layers.size()},
                  {"slices", r.slices.slices.size()},
+                 {"apex_coverage", r.apex_coverage},
+                 {"laser_on_rate_m2_per_h", m.laser_on_rate_m2_per_h},
                  {"coverage_fraction", r.coverage.coverage_fraction},
                  {"overlap_fraction", r.coverage.overlap_fraction},
                  {"max_gap_mm", r.coverage.max_gap_mm},
@@ -49,7 +53,7 @@ int run_compare(const CompareArgs& a) {
   return kExitOk;
 }
 
-const Register reg{{"compare-layering", "Paper vs adaptive height layers on the same scan: coverage, overlap, cycle time",
+const Register reg{{"compare-layering", "Paper, adaptive and focus height layers on the same scan: coverage, apex, overlap, cycle time, m2/h",
                     [](CLI::App& app) {
                       auto a = std::make_shared<CompareArgs>();
                       app.add_option("SCAN", a->scan, "Scan file")->required();

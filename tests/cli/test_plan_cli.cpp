@@ -22,7 +22,9 @@ TEST(PlanCli, WritesPlanJsonWithTheSchemaAndTrajectoryCsv) {
                            "--pose", "random"})
                 .exit_code,
             0);
-  const auto r = test::run_cli({"plan", scan, "-o", (dir / "out").string(), "--set", "segment.h_mm=120"});
+  // (A 4-view scan of 80 k points covers 98 %: below the coverage gate, which has its own tests.)
+  const auto r = test::run_cli({"plan", scan, "-o", (dir / "out").string(), "--set", "segment.h_mm=120", "--set",
+                                "safety.min_coverage=0"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("m2/h"), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(test::read_bytes(dir / "out/plan.json"));
@@ -112,21 +114,32 @@ TEST(PlanCli, ACalibrationOverTheRmsLimitIsRefused) {
 
 namespace cleanpath {
 namespace {
-TEST(CompareLayeringCli, BothModesSideBySide) {
+TEST(CompareLayeringCli, ThreeLayeringsSideBySide) {
   test::TempDir dir;
   const std::string scan = (dir / "scan.ply").string();
   ASSERT_EQ(test::run_cli({"-q", "synth", "radome", "-o", scan, "--points", "60000", "--noise", "0.2"}).exit_code, 0);
   const auto r = test::run_cli({"compare-layering", scan, "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  ASSERT_EQ(j.size(), 2u);
+  ASSERT_EQ(j.size(), 3u);
   EXPECT_EQ(j[0]["layering"], "paper");
   EXPECT_EQ(j[1]["layering"], "adaptive");
+  EXPECT_EQ(j[2]["layering"], "focus");
   for (const auto& m : j) {
     EXPECT_GT(double(m["coverage_fraction"]), 0.5);
     EXPECT_LE(double(m["coverage_fraction"]), 1.0);
+    EXPECT_GE(double(m["apex_coverage"]), 0.0);
     EXPECT_GT(double(m["cycle_time_s"]), 0);
+    EXPECT_GT(double(m["laser_on_rate_m2_per_h"]), 0);
   }
+  // What the focus layering buys on this sparse scan (60 k points, measured: coverage 97.4 % vs
+  // 97.8 %, apex 98.7 % vs 96.3 %, overlap 3.3 % vs 7.7 %, laser-on 5.03 vs 4.82 m2/h): the apex,
+  // less overlap and a faster laser-on rate at about the same coverage.
+  EXPECT_GT(double(j[2]["apex_coverage"]), double(j[1]["apex_coverage"]));
+  EXPECT_GE(double(j[2]["apex_coverage"]), 0.95);
+  EXPECT_LT(double(j[2]["overlap_fraction"]), double(j[1]["overlap_fraction"]));
+  EXPECT_GT(double(j[2]["laser_on_rate_m2_per_h"]), double(j[1]["laser_on_rate_m2_per_h"]));
+  EXPECT_NEAR(double(j[2]["coverage_fraction"]), double(j[1]["coverage_fraction"]), 0.02);
 }
 }  // namespace
 }  // namespace cleanpath

@@ -31,7 +31,8 @@ const OneSided& one_sided() {
 TEST(UnscannedCli, SkipSaysNotCleanedAndFiresOnlyOnThePart) {
   const OneSided& s = one_sided();
   const auto out = s.dir / "skip";
-  const auto r = test::run_cli({"plan", s.scan, "-o", out.string()});
+  // (One side: 98.4 % of the scanned side covered, below the coverage gate, which has its own tests.)
+  const auto r = test::run_cli({"plan", s.scan, "-o", out.string(), "--set", "safety.min_coverage=0"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("UNSCANNED"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("NOT CLEANED"), std::string::npos) << r.out;
@@ -64,7 +65,8 @@ TEST(UnscannedCli, RefuseExitsThreeAndRevolveWarns) {
   EXPECT_EQ(refuse.exit_code, 3) << refuse.err;
   EXPECT_NE(refuse.err.find("unscanned"), std::string::npos) << refuse.err;
   const auto revolve =
-      test::run_cli({"plan", s.scan, "-o", (s.dir / "revolve").string(), "--set", "plan.unscanned=revolve"});
+      test::run_cli({"plan", s.scan, "-o", (s.dir / "revolve").string(), "--set", "plan.unscanned=revolve", "--set",
+                     "safety.min_coverage=0"});  // one side: 92 % (the coverage gate has its own tests)
   EXPECT_EQ(revolve.exit_code, 0) << revolve.err;
   EXPECT_NE(revolve.out.find("NOT MEASURED"), std::string::npos) << revolve.out;
   const auto j = nlohmann::json::parse(test::read_bytes(s.dir / "revolve" / "plan.json"));

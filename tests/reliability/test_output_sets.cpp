@@ -84,7 +84,10 @@ struct Cell {
   }
   std::vector<std::string> plan_args(const fs::path& out, bool quiet = true) const {
     std::vector<std::string> a = {"plan", scan.string(), "-o", out.string(), "--no-timestamp",
-                                  "--set", "robot.calibration=" + calib.string(), "--set", "tool.mount_tilt_deg=30"};
+                                  "--set", "robot.calibration=" + calib.string(), "--set", "tool.mount_tilt_deg=30",
+                                  // A 4-view scan of 60 k points: 95 % coverage, below the coverage gate; these
+                                  // tests are about the outputs (the gate has its own tests).
+                                  "--set", "safety.min_coverage=0"};
     if (quiet) a.insert(a.begin(), "-q");
     return a;
   }
@@ -187,7 +190,8 @@ TEST(OutputSets, DemoInterruptedAtAnyPointLeavesTheOldSetOrTheNewOne) {
   ASSERT_EQ(run_cli(demo_args(b, 2)).exit_code, 0);
   const auto old_set = stable(tree(a)), new_set = stable(tree(b));
   ASSERT_TRUE(old_set != new_set);
-  ASSERT_EQ(names(old_set), names(new_set));
+  // (The two sets may name different files: seed 2 needs one RAPID module more. The folder must
+  // then hold exactly one of them, extra module and all, or none of it.)
   int saw_old = 0, saw_new = 0;
   for (const double at : {0.4, 0.8}) {
     SCOPED_TRACE(at);

@@ -82,6 +82,43 @@ TEST_P(TrueCoverage, ReportedCoverageMatchesTheTrueSurface) {
   EXPECT_NEAR(r.coverage.coverage_fraction, true_cov, 0.005) << c.name;
   // The measured area against the true area the support map keeps (the model's area is right).
   EXPECT_NEAR(r.coverage.measured_area_m2, meas * 1e-6, 0.01 * meas * 1e-6) << c.name;
+  // Per layer and the apex band (top 5 % of the part's height), on the TRUE surface (issue 16):
+  // every band and the apex cleaned, and the reported per-layer and apex figures agree with them.
+  {
+    const auto& layers = r.slices.layers;
+    std::vector<double> ln(layers.size(), 0), lc(layers.size(), 0);
+    double an = 0, ac = 0;
+    const double top = r.model->top_z(), base = r.model->base_z();
+    for (std::size_t i = 0; i < ts.area.size(); ++i) {
+      const Eigen::Vector3d p = ts.cloud.positions[i].cast<double>();
+      if (!r.model->measured(r.model->project(p))) continue;
+      std::size_t l = 0;
+      while (l + 1 < layers.size() && p.z() >= layers[l].z_max) ++l;
+      ln[l] += ts.area[i], lc[l] += cnt[i] ? ts.area[i] : 0.0;
+      if (p.z() >= top - 0.05 * (top - base)) an += ts.area[i], ac += cnt[i] ? ts.area[i] : 0.0;
+    }
+    ASSERT_GT(an, 0.0);
+    const double apex = ac / an;
+    RecordProperty("true_apex", std::to_string(apex));
+    EXPECT_NEAR(r.apex_coverage, apex, 0.03) << c.name;
+    ASSERT_EQ(r.layer_coverage.size(), layers.size());
+    for (std::size_t l = 0; l < layers.size(); ++l) {
+      if (ln[l] < 0.01 * meas) continue;  // a sliver of a layer (a few samples): no share to speak of
+      EXPECT_NEAR(r.layer_coverage[l], lc[l] / ln[l], 0.03) << c.name << " layer " << l;
+      if (c.views == 0) {
+        // (0.94 measured on one ogive layer: the laser goes off over spots the support map takes for
+        // scan gaps in a full scan, and the whole line with it; see DEVELOPERS.md, coverage.)
+        EXPECT_GE(lc[l] / ln[l], 0.93) << c.name << " layer " << l;
+      }
+    }
+    if (c.views == 0) {
+      // Full scans: measured 99.0-99.98 % at 100-120 k points with the focus layering (bench/true_coverage
+      // at 150 k: BENCHMARK.md); the apex 99.4-100 % (it was 45-96 % before the focus layering's apex rings).
+      EXPECT_GE(true_cov, 0.985) << c.name;
+      EXPECT_GE(apex, 0.95) << c.name;
+    }
+  }
+
   if (c.views == 0) {
     // A full scan: (nearly) everything measured; the whole-part figure agrees too.
     EXPECT_LT(r.coverage.unscanned_area_m2, 0.01 * all * 1e-6) << c.name;

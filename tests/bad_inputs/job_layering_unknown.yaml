@@ -1,0 +1,2 @@
+segment:
+  layering: focused

@@ -1,0 +1,2 @@
+safety:
+  min_coverage: 1.5

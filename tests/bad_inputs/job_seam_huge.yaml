@@ -1,0 +1,2 @@
+segment:
+  seam_mm: 60
