@@ -301,6 +301,8 @@ std::vector<UncoveredPatch> uncovered_patches(const CoverageResult& cov) {
 }
 
 std::string describe(const UncoveredPatch& p) {
+  if (p.azimuth_end_deg - p.azimuth_begin_deg >= 359)
+    return fmt::format("{:.1f} cm2 all round, height {:.0f}..{:.0f} mm", p.area_mm2 / 100, p.z_min_mm, p.z_max_mm);
   const double end = std::fmod(p.azimuth_end_deg, 360.0);
   return fmt::format("{:.1f} cm2 at azimuth {:.0f}..{:.0f} deg{}, height {:.0f}..{:.0f} mm", p.area_mm2 / 100,
                      p.azimuth_begin_deg, end, p.azimuth_end_deg > 360 ? " through 0" : "", p.z_min_mm, p.z_max_mm);

@@ -52,6 +52,12 @@ TEST(CoverageGate, PatchesHoldEveryUncoveredMeasuredSampleOnce) {
   EXPECT_NEAR(listed, (1 - r.coverage.coverage_fraction) * r.coverage.measured_area_m2 * 1e6, 1e-6 * uncovered);
   EXPECT_TRUE(std::is_sorted(r.uncovered.begin(), r.uncovered.end(),
                              [](const UncoveredPatch& a, const UncoveredPatch& b) { return a.area_mm2 > b.area_mm2; }));
+  // The description says where: a band all round is not "azimuth 0..0".
+  UncoveredPatch band;
+  band.area_mm2 = 2358, band.azimuth_begin_deg = 0, band.azimuth_end_deg = 360, band.z_min_mm = 13, band.z_max_mm = 21;
+  EXPECT_EQ(describe(band), "23.6 cm2 all round, height 13..21 mm");
+  band.azimuth_begin_deg = 350, band.azimuth_end_deg = 372;
+  EXPECT_EQ(describe(band), "23.6 cm2 at azimuth 350..12 deg through 0, height 13..21 mm");
   // Patches are separate: no sample of one within the link distance of another's is possible, so two
   // patches' centres are never the same point.
   for (std::size_t i = 1; i < r.uncovered.size(); ++i)
