@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <tuple>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -239,16 +240,7 @@ UnscannedSummary unscanned_summary(const SurfaceSamples& ss) {
   if (area <= 0) return u;
   u.area_m2 = area * 1e-6;
   u.z_min_mm = zmin, u.z_max_mm = zmax;
-  // The azimuth range: the complement of the longest run of bins with no unscanned sample.
-  int best_len = 0, best_end = 0;
-  for (int start = 0; start < 360; ++start) {
-    if (bin[static_cast<std::size_t>(start)] || !bin[static_cast<std::size_t>((start + 359) % 360)]) continue;
-    int len = 0;
-    while (len < 360 && !bin[static_cast<std::size_t>((start + len) % 360)]) ++len;
-    if (len > best_len) best_len = len, best_end = start + len;
-  }
-  u.azimuth_begin_deg = best_end % 360;
-  u.azimuth_end_deg = u.azimuth_begin_deg + (360 - best_len);
+  std::tie(u.azimuth_begin_deg, u.azimuth_end_deg) = azimuth_range(bin);
   return u;
 }
 

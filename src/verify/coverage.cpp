@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <tuple>
 
 #include "cleanpath/core/error.hpp"
 
@@ -241,6 +242,18 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const SurfaceModel& mo
   return res;
 }
 
+std::pair<double, double> azimuth_range(const std::vector<char>& bin) {
+  int best = 0, best_end = 0;
+  for (int start = 0; start < 360; ++start) {
+    if (bin[static_cast<std::size_t>(start)] || !bin[static_cast<std::size_t>((start + 359) % 360)]) continue;
+    int len = 0;
+    while (len < 360 && !bin[static_cast<std::size_t>((start + len) % 360)]) ++len;
+    if (len > best) best = len, best_end = start + len;
+  }
+  const double begin = best_end % 360;
+  return {begin, begin + (360 - best)};
+}
+
 std::vector<UncoveredPatch> uncovered_patches(const CoverageResult& cov) {
   const SurfaceSamples& ss = cov.samples;
   std::vector<std::uint32_t> un;  // uncovered measured samples
@@ -281,16 +294,7 @@ std::vector<UncoveredPatch> uncovered_patches(const CoverageResult& cov) {
         if (comp[nb.index] < 0) comp[nb.index] = id, stack.push_back(nb.index);
     }
     p.centre /= p.area_mm2;
-    // The azimuth range: the complement of the longest run of empty degree bins.
-    int best = 0, best_end = 0;
-    for (int start = 0; start < 360; ++start) {
-      if (az_bin[static_cast<std::size_t>(start)] || !az_bin[static_cast<std::size_t>((start + 359) % 360)]) continue;
-      int len = 0;
-      while (len < 360 && !az_bin[static_cast<std::size_t>((start + len) % 360)]) ++len;
-      if (len > best) best = len, best_end = start + len;
-    }
-    p.azimuth_begin_deg = best_end % 360;
-    p.azimuth_end_deg = p.azimuth_begin_deg + (360 - best);
+    std::tie(p.azimuth_begin_deg, p.azimuth_end_deg) = azimuth_range(az_bin);
     patches.push_back(p);
   }
   std::stable_sort(patches.begin(), patches.end(), [](const UncoveredPatch& a, const UncoveredPatch& b) {

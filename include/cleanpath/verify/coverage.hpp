@@ -30,6 +30,7 @@
 // "unmeasured and not judged": a target far from every scan point is judged against the model.
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cleanpath/cloud/point_cloud.hpp"
@@ -70,6 +71,10 @@ struct CoverageResult {
   std::vector<double> target_incidence_deg;  ///< per target (NaN for non-clean targets)
   std::vector<std::uint8_t> target_measured;  ///< per target: the surface under its focal point was scanned
 };
+
+/// The azimuth range (degrees, begin in [0, 360), end > begin, end - begin <= 360) that holds every
+/// marked bin of 360 one-degree bins: the complement of the longest run of unmarked ones.
+std::pair<double, double> azimuth_range(const std::vector<char>& degree_bins);
 
 /// A connected region of measured model surface no footprint covers (the coverage gate's list).
 struct UncoveredPatch {
