@@ -213,6 +213,12 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
         "(the largest {})",
         100 * r.coverage.coverage_fraction, 100 * job.safety.min_coverage, listed / 100, r.uncovered.size(),
         r.uncovered.size() == 1 ? "" : "es", r.uncovered.empty() ? std::string("none") : describe(r.uncovered.front())));
+    // The report lists the plan's notes: the largest patches, where an operator looks for them.
+    constexpr std::size_t kNoted = 10;
+    for (std::size_t i = 0; i < r.uncovered.size() && i < kNoted; ++i)
+      r.plan.notes.push_back("uncovered: " + describe(r.uncovered[i]));
+    if (r.uncovered.size() > kNoted)
+      r.plan.notes.push_back(fmt::format("uncovered: {} more patches in plan.json (uncovered)", r.uncovered.size() - kNoted));
   }
   r.stages.push_back({"verify", r.plan.path.targets.size(), r.safety.violations.size(), since(t0)});
   return r;

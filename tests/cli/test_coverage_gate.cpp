@@ -89,6 +89,9 @@ TEST(CoverageGate, BelowTheMinimumTheCliRefusesAndListsThePatches) {
   EXPECT_GT(p["area_mm2"].get<double>(), 0.0);
   EXPECT_EQ(p["z_mm"].size(), 2u);
   EXPECT_EQ(p["azimuth_deg"].size(), 2u);
+  bool noted = false;  // the report lists the notes: the patches are among them
+  for (const auto& n : j["notes"]) noted = noted || n.get<std::string>().rfind("uncovered: ", 0) == 0;
+  EXPECT_TRUE(noted) << j["notes"].dump();
   // The gate off: the same plan passes.
   const auto passed = test::run_cli({"plan", scan, "-o", (dir / "b").string(), "--set", "segment.h_mm=120", "--set",
                                      "safety.min_coverage=0"});
