@@ -171,10 +171,8 @@ void print_gate_verdict(const JobResult& r, bool force) {
   if (verdict != Verdict::pass) {
     std::string s = fmt::format("safety gate: {}\n", r.safety.summary());
     for (const std::string& f : r.safety.plan_failures) s += fmt::format("  {}\n", f);
-    if (!r.safety.plan_failures.empty()) {
-      for (std::size_t i = 0; i < r.uncovered.size() && i < 10; ++i) s += fmt::format("  uncovered: {}\n", describe(r.uncovered[i]));
-      if (r.uncovered.size() > 10) s += fmt::format("  ... {} more uncovered patches in plan.json\n", r.uncovered.size() - 10);
-    }
+    if (!r.safety.plan_failures.empty())
+      for (const std::string& line : describe_largest(r.uncovered, kListedPatches)) s += fmt::format("  uncovered: {}\n", line);
     for (std::size_t i = 0; i < r.safety.violations.size() && i < 10; ++i) {
       const Violation& v = r.safety.violations[i];
       s += fmt::format("  target {} {}: {}\n", target_label(names, v.target), v.check, v.detail);

@@ -94,7 +94,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   mp.bridge_gap_mm = plan_params.bridge_gap_mm;
   r.model = std::make_unique<SurfaceModel>(r.part, *r.index, mp);
   plan_params.model = r.model.get();
-  const double model_s = since(t0);
+  const double model_s = since(t0);  // counted in the plan stage, as before the model fed the segmentation
 
   t0 = Clock::now();
   SegmentParams segp = segment_params(job);
@@ -103,9 +103,9 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   r.slices = segment(r.part, segp);
   r.stages.push_back({"segment", r.part.size(), r.slices.slices.size(), since(t0)});
 
-  t0 = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(model_s));
+  t0 = Clock::now();
   r.plan = plan_path(r.part, *r.index, r.slices, plan_params);
-  r.stages.push_back({"plan", r.slices.slices.size(), r.plan.path.targets.size(), since(t0)});
+  r.stages.push_back({"plan", r.slices.slices.size(), r.plan.path.targets.size(), model_s + since(t0)});
 
   r.robot_setup = robot_setup(job, r.frame);
   r.part_to_robot = r.robot_setup.part_to_robot;
@@ -206,19 +206,15 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   // The coverage gate (issue 16): every patch cleaned once, or the plan is refused with the patches named.
   r.uncovered = uncovered_patches(r.coverage);
   if (r.coverage.measured_area_m2 > 0 && r.coverage.coverage_fraction < job.safety.min_coverage) {
-    double listed = 0;
-    for (const UncoveredPatch& p : r.uncovered) listed += p.area_mm2;
+    // (The patches hold every uncovered measured sample: their area is the uncovered share.)
+    const double uncovered_cm2 = (1 - r.coverage.coverage_fraction) * r.coverage.measured_area_m2 * 1e4;
     r.safety.plan_failures.push_back(fmt::format(
         "coverage {:.2f} % of the measured surface is below safety.min_coverage {:.2f} %: {:.1f} cm2 uncovered in {} patch{} "
         "(the largest {})",
-        100 * r.coverage.coverage_fraction, 100 * job.safety.min_coverage, listed / 100, r.uncovered.size(),
+        100 * r.coverage.coverage_fraction, 100 * job.safety.min_coverage, uncovered_cm2, r.uncovered.size(),
         r.uncovered.size() == 1 ? "" : "es", r.uncovered.empty() ? std::string("none") : describe(r.uncovered.front())));
     // The report lists the plan's notes: the largest patches, where an operator looks for them.
-    constexpr std::size_t kNoted = 10;
-    for (std::size_t i = 0; i < r.uncovered.size() && i < kNoted; ++i)
-      r.plan.notes.push_back("uncovered: " + describe(r.uncovered[i]));
-    if (r.uncovered.size() > kNoted)
-      r.plan.notes.push_back(fmt::format("uncovered: {} more patches in plan.json (uncovered)", r.uncovered.size() - kNoted));
+    for (const std::string& line : describe_largest(r.uncovered, kListedPatches)) r.plan.notes.push_back("uncovered: " + line);
   }
   r.stages.push_back({"verify", r.plan.path.targets.size(), r.safety.violations.size(), since(t0)});
   return r;

@@ -247,25 +247,27 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
   // turns into millimetres between stations: 2.2 mm inside the part near an ogive's tip, measured).
   if (params.model) {
     for (CleaningPoint& cp : plan.points) {
-      const SurfaceModel::Projection mp = params.model->project(cp.point);
-      cp.point = mp.point;
-      cp.normal = mp.normal;
-      double az = std::atan2(cp.point.y(), cp.point.x());
-      if (az < 0) az += kTwoPi;
       // Focus layering: the ring at the height the layering placed it (segment/layers.hpp), not
       // at the slice centroid (which a band's curvature and its few sectors near the apex pull
-      // inwards and down: a one-sector cap's centroid is on the axis). Deviation from the paper.
-      if (cp.layer >= 0 && static_cast<std::size_t>(cp.layer) < slices.layers.size()) {
-        const Layer& L = slices.layers[static_cast<std::size_t>(cp.layer)];
-        if (std::isfinite(L.ring_z)) {
-          if (std::hypot(cp.centroid.x(), cp.centroid.y()) > 1e-6) az = std::atan2(cp.centroid.y(), cp.centroid.x());
-          if (az < 0) az += kTwoPi;
-          const SurfaceModel::Projection rp =
-              params.model->project(Eigen::Vector3d(L.ring_r * std::cos(az), L.ring_r * std::sin(az), L.ring_z));
-          cp.point = rp.point;
-          cp.normal = rp.normal;
-        }
+      // inwards and down: a one-sector cap's centroid is on the axis), at the centroid's azimuth.
+      // Deviation from the paper.
+      const Layer* ring = cp.layer >= 0 && static_cast<std::size_t>(cp.layer) < slices.layers.size() &&
+                                  std::isfinite(slices.layers[static_cast<std::size_t>(cp.layer)].ring_z)
+                              ? &slices.layers[static_cast<std::size_t>(cp.layer)]
+                              : nullptr;
+      Eigen::Vector3d q = cp.point;
+      double ring_az = 0;
+      if (ring) {
+        const Eigen::Vector3d by =
+            std::hypot(cp.centroid.x(), cp.centroid.y()) > 1e-6 ? cp.centroid : params.model->project(cp.point).point;
+        ring_az = std::atan2(by.y(), by.x());
+        q = Eigen::Vector3d(ring->ring_r * std::cos(ring_az), ring->ring_r * std::sin(ring_az), ring->ring_z);
       }
+      const SurfaceModel::Projection mp = params.model->project(q);
+      cp.point = mp.point;
+      cp.normal = mp.normal;
+      double az = ring ? ring_az : std::atan2(cp.point.y(), cp.point.x());
+      if (az < 0) az += kTwoPi;
       cp.correction_mm = (cp.point - cp.centroid).dot(cp.normal);
       cp.azimuth = az;
     }

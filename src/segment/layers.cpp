@@ -267,8 +267,8 @@ std::vector<Layer> focus_layers(const Profile& prof, const SegmentParams& params
   constexpr double kStep = 0.5;
   std::vector<double> c, lo, hi;  // ring arc lengths and their reaches
   double reached = 0;             // covered from the base up to here
-  bool base = true;
   while (true) {
+    const bool base = c.empty();  // the first ring: its line must reach the base
     // The highest ring (scanning up from the covered edge) whose line still reaches back far enough.
     double best = -1;
     bool at_tip = false;
@@ -296,7 +296,6 @@ std::vector<Layer> focus_layers(const Profile& prof, const SegmentParams& params
     check_layer_count(double(c.size()), S, params, "meridian");
     if (best_up.ends || best + best_up.mm >= S) break;
     reached = std::max(best + best_up.mm, reached + 1.0);
-    base = false;
   }
   const std::size_t n = c.size();
   std::vector<Layer> layers(n);

@@ -312,4 +312,11 @@ std::string describe(const UncoveredPatch& p) {
                      p.azimuth_begin_deg, end, p.azimuth_end_deg > 360 ? " through 0" : "", p.z_min_mm, p.z_max_mm);
 }
 
+std::vector<std::string> describe_largest(const std::vector<UncoveredPatch>& patches, std::size_t count) {
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < patches.size() && i < count; ++i) out.push_back(describe(patches[i]));
+  if (patches.size() > count) out.push_back(fmt::format("{} more patches in plan.json (uncovered)", patches.size() - count));
+  return out;
+}
+
 }  // namespace cleanpath

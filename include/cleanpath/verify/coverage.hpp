@@ -90,6 +90,10 @@ struct UncoveredPatch {
 std::vector<UncoveredPatch> uncovered_patches(const CoverageResult& coverage);
 /// "12.5 cm2 at azimuth 45..52 deg, height 1050..1150 mm".
 std::string describe(const UncoveredPatch& patch);
+/// The first `count` patches described, then "N more patches in plan.json (uncovered)" if any are left.
+std::vector<std::string> describe_largest(const std::vector<UncoveredPatch>& patches, std::size_t count);
+/// How many patches the console and the report's notes list.
+inline constexpr std::size_t kListedPatches = 10;
 
 /// Footprint counts (file comment) of `path` on surface samples: `samples` holds their positions and
 /// unit outward normals, `sample_index` is over it. depth (optional): per sample, the depth from the
