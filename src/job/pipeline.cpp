@@ -93,6 +93,13 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   SurfaceModelParams mp;
   mp.bridge_gap_mm = plan_params.bridge_gap_mm;
   r.model = std::make_unique<SurfaceModel>(r.part, *r.index, mp);
+  {
+    // What the outlier removal dropped but lies on the part is scanned surface all the same.
+    std::vector<Eigen::Vector3f> dropped(r.pre.dropped.size());
+    const Eigen::Isometry3f to_part = r.frame.scan_to_part.cast<float>();
+    for (std::size_t i = 0; i < dropped.size(); ++i) dropped[i] = to_part * r.pre.dropped[i];
+    r.support_points = r.model->add_support(dropped);
+  }
   plan_params.model = r.model.get();
   const double model_s = since(t0);  // counted in the plan stage, as before the model fed the segmentation
 

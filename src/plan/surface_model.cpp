@@ -392,8 +392,30 @@ SurfaceModel::Projection SurfaceModel::project(const Eigen::Vector3d& p) const {
 bool SurfaceModel::measured(const Projection& pr) const { return pr.within && measured(pr.point); }
 
 bool SurfaceModel::measured(const Eigen::Vector3d& q) const {
-  const auto nb = index_.knn(q, 1);
-  return !nb.empty() && nb.front().dist2 <= gap_mm_ * gap_mm_;
+  const auto near = [&](const NeighbourIndex& index) {
+    const auto nb = index.knn(q, 1);
+    return !nb.empty() && nb.front().dist2 <= gap_mm_ * gap_mm_;
+  };
+  return near(index_) || (support_ && near(*support_));
+}
+
+SurfaceModel::~SurfaceModel() = default;
+
+std::size_t SurfaceModel::add_support(const std::vector<Eigen::Vector3f>& points) {
+  const double tol = std::max(2 * fit_rms_, 0.5);
+  std::vector<std::uint8_t> keep(points.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& rr) {
+    for (std::size_t i = rr.begin(); i < rr.end(); ++i) {
+      const Projection pr = project(points[i].cast<double>());
+      keep[i] = pr.within && std::fabs(pr.signed_distance) <= tol ? 1 : 0;
+    }
+  });
+  PointCloud on;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (keep[i]) on.positions.push_back(points[i]);
+  support_.reset();
+  if (!on.empty()) support_ = std::make_unique<NeighbourIndex>(on);
+  return on.size();
 }
 
 bool SurfaceModel::inside(const Eigen::Vector3d& p) const {

@@ -94,15 +94,24 @@ std::size_t keep_mask(const PointCloud& cloud, const OutlierRemovalParams& param
   return gone;
 }
 
+void collect_dropped(const PointCloud& cloud, const std::vector<std::uint8_t>& keep, std::size_t gone,
+                     std::vector<Eigen::Vector3f>& dropped) {
+  dropped.reserve(gone);
+  for (std::size_t i = 0; i < keep.size(); ++i)
+    if (!keep[i]) dropped.push_back(cloud.positions[i]);
+}
+
 }  // namespace
 
 PointCloud remove_statistical_outliers(const PointCloud& cloud, const OutlierRemovalParams& params,
-                                       std::size_t* removed) {
+                                       std::size_t* removed, std::vector<Eigen::Vector3f>* dropped) {
   check(params);
   if (removed) *removed = 0;
+  if (dropped) dropped->clear();
   if (!params.enabled) return cloud;
   std::vector<std::uint8_t> keep;
   const std::size_t gone = keep_mask(cloud, params, keep);
+  if (dropped) collect_dropped(cloud, keep, gone, *dropped);
   // The kept points straight into a fresh cloud (not copy-then-filter: fresh pages are expensive).
   const std::size_t kept = cloud.size() - gone;
   PointCloud out;
@@ -122,11 +131,14 @@ PointCloud remove_statistical_outliers(const PointCloud& cloud, const OutlierRem
   return out;
 }
 
-std::size_t remove_statistical_outliers_in_place(PointCloud& cloud, const OutlierRemovalParams& params) {
+std::size_t remove_statistical_outliers_in_place(PointCloud& cloud, const OutlierRemovalParams& params,
+                                                 std::vector<Eigen::Vector3f>* dropped) {
   check(params);
+  if (dropped) dropped->clear();
   if (!params.enabled) return 0;
   std::vector<std::uint8_t> keep;
   const std::size_t gone = keep_mask(cloud, params, keep);
+  if (dropped) collect_dropped(cloud, keep, gone, *dropped);
   cloud.filter(keep);
   return gone;
 }

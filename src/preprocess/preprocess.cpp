@@ -47,9 +47,9 @@ PreprocessResult preprocess(const PointCloud& cloud, const PreprocessParams& par
     std::size_t removed = 0;
     const std::size_t in = current->size();
     if (current == &res.cloud) {
-      removed = remove_statistical_outliers_in_place(res.cloud, params.sor);  // no copy
+      removed = remove_statistical_outliers_in_place(res.cloud, params.sor, &res.dropped);  // no copy
     } else {
-      res.cloud = remove_statistical_outliers(*current, params.sor, &removed);
+      res.cloud = remove_statistical_outliers(*current, params.sor, &removed, &res.dropped);
     }
     res.stages.push_back({"outlier_removal", in, res.cloud.size(),
                           std::chrono::duration<double>(Clock::now() - t0).count()});

@@ -287,3 +287,42 @@ TEST(SurfaceModel, MatchesTheAnalyticSurface) {
 
 }  // namespace
 }  // namespace cleanpath
+
+namespace cleanpath {
+namespace {
+
+// The support map takes back dropped points that lie on the part (the outlier removal thins a clean
+// scan's sparse patches), and only those: a 40 mm hole, refilled with true surface points, is
+// measured again; refilled with points 5 mm off the surface (an outlier sheet, twice the depth of
+// focus), it stays a gap.
+TEST(SurfaceModel, SupportTakesBackDroppedPointsOnThePartOnly) {
+  const double a = 0.7, z = 200;
+  const auto probe = [&](const Part& p) {
+    const double rho = p.shape.radius_at(z);
+    return Eigen::Vector3d(rho * std::cos(a), rho * std::sin(a), z);
+  };
+  RadomeShape shape;
+  shape.kind = RadomeShapeKind::ellipsoid;
+  shape.length_mm = 450;
+  shape.diameter_mm = 900;
+  const double rho = shape.radius_at(z);
+  const Eigen::Vector3d centre(rho * std::cos(a), rho * std::sin(a), z);
+  const auto part = make_part(40, centre);
+  ASSERT_FALSE(part->model->measured(part->model->project(probe(*part))));
+  // The hole's points: true surface samples within 40 mm of the centre, on it or 5 mm outside.
+  const ShapeSamples ss = sample_shape(shape, 2.0);
+  std::vector<Eigen::Vector3f> on, off;
+  for (std::size_t i = 0; i < ss.positions.size(); ++i) {
+    if ((ss.positions[i] - centre).norm() > 40) continue;
+    on.push_back(ss.positions[i].cast<float>());
+    off.push_back((ss.positions[i] + 5.0 * ss.normals[i]).cast<float>());
+  }
+  ASSERT_GT(on.size(), 100u);
+  EXPECT_EQ(part->model->add_support(off), 0u);
+  EXPECT_FALSE(part->model->measured(part->model->project(probe(*part))));
+  EXPECT_EQ(part->model->add_support(on), on.size());
+  EXPECT_TRUE(part->model->measured(part->model->project(probe(*part))));
+}
+
+}  // namespace
+}  // namespace cleanpath

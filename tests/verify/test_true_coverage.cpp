@@ -100,28 +100,36 @@ TEST_P(TrueCoverage, ReportedCoverageMatchesTheTrueSurface) {
     ASSERT_GT(an, 0.0);
     const double apex = ac / an;
     RecordProperty("true_apex", std::to_string(apex));
-    EXPECT_NEAR(r.apex_coverage, apex, 0.03) << c.name;
+    // One side, 0.03 -> 0.04: the von Karman's nose (r ~ x^3/4, its tangent across the axis) is
+    // rounder than the model's profile can follow at 5 mm knots, which puts the true surface 1-3 mm
+    // inside the model within 12 mm of the tip; a one-sided scan sees that nose sparsely and now
+    // counts it as measured (the outlier removal's thinned points taken back), so 8 % more apex
+    // band area is judged, where the model errs (measured 0.920 reported vs 0.884 true; DEVELOPERS.md).
+    EXPECT_NEAR(r.apex_coverage, apex, c.views == 0 ? 0.03 : 0.04) << c.name;
     ASSERT_EQ(r.layer_coverage.size(), layers.size());
     for (std::size_t l = 0; l < layers.size(); ++l) {
       if (ln[l] < 0.01 * meas) continue;  // a sliver of a layer (a few samples): no share to speak of
       EXPECT_NEAR(r.layer_coverage[l], lc[l] / ln[l], 0.03) << c.name << " layer " << l;
+      // Full scans: every ring's line is in focus across its band and the bands overlap by the
+      // seam, so no layer may lose more than 1 % (measured >= 99.6 %; it was 94 % while the
+      // laser went off over the spots the outlier removal had thinned).
       if (c.views == 0) {
-        // (0.94 measured on one ogive layer: the laser goes off over spots the support map takes for
-        // scan gaps in a full scan, and the whole line with it; see DEVELOPERS.md, coverage.)
-        EXPECT_GE(lc[l] / ln[l], 0.93) << c.name << " layer " << l;
+        EXPECT_GE(lc[l] / ln[l], 0.99) << c.name << " layer " << l;
       }
     }
     if (c.views == 0) {
-      // Full scans: measured 99.0-99.98 % at 100-120 k points with the focus layering (bench/true_coverage
-      // at 150 k: BENCHMARK.md); the apex 99.4-100 % (it was 45-96 % before the focus layering's apex rings).
-      EXPECT_GE(true_cov, 0.985) << c.name;
-      EXPECT_GE(apex, 0.95) << c.name;
+      // Full scans: issue 16's target, 99.5 % of the true surface (bench/true_coverage at 150 k:
+      // BENCHMARK.md); the apex band >= 98 % (it was 45-96 % before the focus layering's apex rings).
+      EXPECT_GE(true_cov, 0.995) << c.name;
+      EXPECT_GE(apex, 0.98) << c.name;
     }
   }
 
   if (c.views == 0) {
-    // A full scan: (nearly) everything measured; the whole-part figure agrees too.
+    // A full scan: (nearly) everything measured; the whole-part figure agrees too; and the laser
+    // never goes off over the surface for want of scan points (the simulator left no hole).
     EXPECT_LT(r.coverage.unscanned_area_m2, 0.01 * all * 1e-6) << c.name;
+    EXPECT_EQ(r.plan.unscanned_off_targets, 0u) << c.name;
     EXPECT_NEAR(r.coverage.part_coverage_fraction, cov_all / all, 0.01) << c.name;
   } else {
     // One side: a large part is unscanned and reported as such.

@@ -46,6 +46,7 @@ struct JobResult {
   Slices slices;
   std::unique_ptr<NeighbourIndex> index;  ///< over `part`, shared by planning and verification
   std::unique_ptr<SurfaceModel> model;   ///< the part's surface model over `part` (plan and verify)
+  std::size_t support_points = 0;         ///< points the outlier removal dropped that lie on the model (its support)
   Plan plan;
   Eigen::Isometry3d part_to_robot = Eigen::Isometry3d::Identity();  ///< identity until calibration
   RobotSetup robot_setup;

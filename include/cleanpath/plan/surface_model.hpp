@@ -23,7 +23,11 @@
 // 3 x the median point spacing) of it: every point of a hole up to bridge_gap_mm across is within
 // that distance of the hole's edge, so such holes are bridged (cleaned over the model); larger
 // unscanned areas are not measured. The threshold scales with the scan's own spacing, so a dense scan
-// reports no gaps its sparse version does not.
+// reports no gaps its sparse version does not. Support also comes from points the preprocessing
+// dropped that lie on the model after all (add_support): the statistical outlier removal thins the
+// sparsest patches of a clean random scan (15 % of a 150 k-point radome, in clumps with 15-20 mm
+// holes, measured), and without them the planner switched the laser off over 70 targets of a full
+// scan and the verifier called 1 % of it unscanned.
 //
 // Where the scan stops short of the axis at the top (an apex cap no scanner station sees: its radius
 // under 35 % of the part's largest), the profile
@@ -35,6 +39,7 @@
 // Deterministic (serial fit; parallel loops write disjoint slots).
 #include <Eigen/Core>
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "cleanpath/cloud/point_cloud.hpp"
@@ -63,6 +68,7 @@ class SurfaceModel {
   /// Fits the model to the cloud (part frame); `index` is over that cloud. Throws Error when the
   /// cloud has fewer than 20 points or its meridian spans no height.
   SurfaceModel(const PointCloud& part_cloud, const NeighbourIndex& index, const SurfaceModelParams& params = {});
+  ~SurfaceModel();
 
   struct Projection {
     Eigen::Vector3d point = Eigen::Vector3d::Zero();   ///< closest model point
@@ -77,6 +83,10 @@ class SurfaceModel {
   /// Whether the surface under a projection was measured: its closest point inside the model's range
   /// (not clamped to the rim or the top end) and measured there.
   bool measured(const Projection& projection) const;
+  /// Adds support evidence (part frame): of `points` (e.g. those the outlier removal dropped), the
+  /// ones that lie on the model, within max(3 x fit RMS, 1 mm) of it and inside its range, count
+  /// as scan points for measured(). Returns how many were taken. Replaces an earlier call's points.
+  std::size_t add_support(const std::vector<Eigen::Vector3f>& points);
   /// p inside the solid of the part: below the model graph and above the base plane.
   bool inside(const Eigen::Vector3d& p) const;
 
@@ -102,6 +112,7 @@ class SurfaceModel {
   Eigen::Vector3d normal_at(double theta, double t) const;
 
   const NeighbourIndex& index_;
+  std::unique_ptr<NeighbourIndex> support_;  // add_support's points
   double spacing_ = 1, gap_mm_ = 15, fit_rms_ = 0, base_z_ = 0;
   double t0_ = 0, h_ = 5;          // knots t0 + k h
   std::vector<double> knots_;      // f at the knots

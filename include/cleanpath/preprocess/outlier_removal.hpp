@@ -37,13 +37,19 @@ OutlierStats outlier_statistics(const PointCloud& cloud, const NeighbourIndex& i
                                 const OutlierRemovalParams& params);
 
 /// The cloud without its statistical outliers (input order kept, attributes follow, faces
-/// dropped). `removed` receives the number of points removed. Disabled: the cloud is returned
-/// unchanged. Errors as outlier_statistics().
+/// dropped). `removed` receives the number of points removed; `dropped` (optional) their
+/// positions, in input order. Disabled: the cloud is returned unchanged. Errors as
+/// outlier_statistics().
+/// Limit: on a clean, randomly sampled scan the test still removes the sparsest points (with the
+/// paper's k = 50, std_mul = 1: 15 % of a 150 k-point synthetic radome, in clumps that leave holes
+/// of 15-20 mm); the surface model takes back those that lie on the part (plan/surface_model.hpp).
 PointCloud remove_statistical_outliers(const PointCloud& cloud, const OutlierRemovalParams& params,
-                                       std::size_t* removed = nullptr);
+                                       std::size_t* removed = nullptr,
+                                       std::vector<Eigen::Vector3f>* dropped = nullptr);
 
 /// The same, in place (no copy of the cloud: the kept points are moved down, input order kept,
 /// faces dropped). Returns the number of points removed. Disabled: the cloud is left unchanged.
-std::size_t remove_statistical_outliers_in_place(PointCloud& cloud, const OutlierRemovalParams& params);
+std::size_t remove_statistical_outliers_in_place(PointCloud& cloud, const OutlierRemovalParams& params,
+                                                 std::vector<Eigen::Vector3f>* dropped = nullptr);
 
 }  // namespace cleanpath

@@ -27,6 +27,9 @@ struct StageStats {
 struct PreprocessResult {
   PointCloud cloud;
   std::vector<StageStats> stages;  ///< the stages that ran, in order (a disabled stage is absent)
+  /// The positions the outlier removal dropped (input frame, input order): the surface model's
+  /// support map takes back those that lie on the part (plan/surface_model.hpp).
+  std::vector<Eigen::Vector3f> dropped;
 };
 
 /// Voxel grid (if enabled), then outlier removal (if enabled). Throws Error for an empty cloud and
