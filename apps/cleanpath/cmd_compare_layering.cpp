@@ -1,7 +1,8 @@
 // cleanpath compare-layering SCAN: the paper's height layers (dh = h cos theta), the adaptive ones
 // (equal slant height) and the focus layering (rings spaced by the line's in-focus reach, issue 16),
 // on the same scan and job, side by side: layers, slices, coverage, apex coverage, overlap, cycle
-// time, laser-on rate and cell efficiency. Shows what each buys (or costs) on this part.
+// time, laser-on rate and cell efficiency. Shows what each buys (or costs) on this part, without the
+// touch-up pass (plan/touch_up.hpp), which would clean what a layering misses and hide it.
 #include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
@@ -26,6 +27,7 @@ int run_compare(const CompareArgs& a) {
   const PointCloud scan = read_cloud(a.scan, to_read_options(a.read));
   nlohmann::json j = nlohmann::json::array();
   job.safety.min_coverage = 0;  // every layering is compared, whatever the gate would say
+  job.plan.touch_up = false;     // each layering's own figures: the touch-up pass would hide what it misses
   std::string s = fmt::format("{:<10}{:>7}{:>8}{:>10}{:>8}{:>10}{:>10}{:>11}{:>10}{:>10}{:>10}\n", "layering", "layers",
                               "slices", "coverage", "apex", "overlap", "gap mm", "cycle min", "on m2/h", "m2/h", "incid.");
   for (Layering l : {Layering::paper, Layering::adaptive, Layering::focus}) {
@@ -49,6 +51,7 @@ int run_compare(const CompareArgs& a) {
                  {"surface_area_m2", m.surface_area_m2},
                  {"incidence_deg_max", r.coverage.incidence_deg.max}});
   }
+  s += "(touch-up pass off: each layering's own coverage; `cleanpath plan` adds the touch-up pass, plan.touch_up)\n";
   out(a.json ? j.dump(1) + "\n" : s);
   return kExitOk;
 }

@@ -327,6 +327,13 @@ const std::vector<KeyDef>& keys() {
                              "areas follow plan.unscanned (mm); [0, 10000] mm",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.bridge_gap_mm = number(n, c, {0, 10000, "mm"}); },
        [](const JobConfig& j) { return num(j.plan.bridge_gap_mm); }},
+      {"plan.touch_up", "after verification, clean the uncovered patches by a touch-up pass (short arcs, laser on only over "
+                        "them), planned and verified with the rest: true or false",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.touch_up = as_bool(n, c); },
+       [](const JobConfig& j) { return std::string(j.plan.touch_up ? "true" : "false"); }},
+      {"plan.touch_up_min_mm2", "uncovered patches smaller than this are not touched up (they are reported); [0, 1e6] mm2",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.touch_up_min_mm2 = number(n, c, {0, 1e6, "mm2"}); },
+       [](const JobConfig& j) { return num(j.plan.touch_up_min_mm2); }},
       // ---- tool ----
       {"tool.focal_mm", "focal distance L from the laser head to the surface (paper eq. 18, mm); [10, 2000] mm (f-theta lenses of "
        "cleaning heads: 100-1000 mm)",

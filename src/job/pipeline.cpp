@@ -10,6 +10,7 @@
 
 #include "cleanpath/align/align.hpp"
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/plan/touch_up.hpp"
 
 namespace cleanpath {
 namespace {
@@ -126,9 +127,10 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
 
   t0 = Clock::now();
   const CoverageParams cp = coverage_params(job);
-  r.coverage = simulate_coverage(r.part, *r.model, r.plan.path, cp);
-  // Per layer (by height) and the apex band (top 5 % of the height): covered share of the measured area.
-  {
+  // Coverage and its per-layer (by height) and apex band (top 5 % of the height) shares of the
+  // measured area.
+  const auto verify_coverage = [&] {
+    r.coverage = simulate_coverage(r.part, *r.model, r.plan.path, cp);
     const SurfaceSamples& ss = r.coverage.samples;
     const auto& layers = r.slices.layers;
     std::vector<double> n(layers.size(), 0.0), c(layers.size(), 0.0);
@@ -144,8 +146,42 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
       if (!layers.empty()) n[l] += a, c[l] += hit ? a : 0.0;
       if (z >= apex_from) an += a, ac += hit ? a : 0.0;
     }
+    r.layer_coverage.clear();
     for (std::size_t l = 0; l < n.size(); ++l) r.layer_coverage.push_back(n[l] > 0 ? c[l] / n[l] : 0.0);
     r.apex_coverage = an > 0 ? ac / an : 0.0;
+    r.uncovered = uncovered_patches(r.coverage);
+  };
+  verify_coverage();
+
+  // The touch-up pass (issue 16): the uncovered patches above plan.touch_up_min_mm2 cleaned by short
+  // arcs, appended to each region's path, then everything verified again (one round).
+  r.touch_up_enabled = job.plan.touch_up;
+  r.touch_up_min_mm2 = job.plan.touch_up_min_mm2;
+  if (job.plan.touch_up) {
+    std::vector<TouchUpSpot> spots;
+    for (const UncoveredPatch& u : r.uncovered) {
+      if (u.area_mm2 < job.plan.touch_up_min_mm2) continue;
+      constexpr double kDeg = 3.14159265358979323846 / 180;
+      spots.push_back({u.azimuth_begin_deg * kDeg, u.azimuth_end_deg * kDeg, u.z_min_mm, u.z_max_mm, u.area_mm2});
+    }
+    if (!spots.empty()) {
+      const double before = r.coverage.coverage_fraction;
+      const std::vector<AzimuthRange> ranges = r.robot ? r.robot->ranges : std::vector<AzimuthRange>{};
+      r.touch_up = add_touch_up(r.plan, spots, plan_params, meridian, segp, ranges);
+      if (r.robot) {
+        r.robot->plan = r.plan;
+        resolve_reach(*r.robot, r.robot_setup);
+      }
+      verify_coverage();
+      r.plan.notes.push_back(fmt::format(
+          "touch-up: {} patch{} of >= {:.0f} mm2 cleaned by {} arc{} ({:.2f} m laser-on): coverage {:.2f} -> {:.2f} %",
+          r.touch_up.spots, r.touch_up.spots == 1 ? "" : "es", job.plan.touch_up_min_mm2, r.touch_up.arcs,
+          r.touch_up.arcs == 1 ? "" : "s", r.touch_up.clean_length_mm / 1000, 100 * before,
+          100 * r.coverage.coverage_fraction));
+    }
+  }
+  {
+    const SurfaceSamples& ss = r.coverage.samples;
     r.unscanned = unscanned_summary(ss);
     r.unscanned_policy = job.plan.unscanned;
     if (r.unscanned.area_m2 >= kReportedUnscannedM2) {
@@ -211,7 +247,6 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   r.safety = check_plan(r.part, *r.index, r.plan.path, r.coverage.target_standoff_mm, r.coverage.target_incidence_deg, rc,
                         r.part_to_robot, sp, r.model.get(), &r.coverage.target_measured);
   // The coverage gate (issue 16): every patch cleaned once, or the plan is refused with the patches named.
-  r.uncovered = uncovered_patches(r.coverage);
   if (r.coverage.measured_area_m2 > 0 && r.coverage.coverage_fraction < job.safety.min_coverage) {
     // (The patches hold every uncovered measured sample: their area is the uncovered share.)
     const double uncovered_cm2 = (1 - r.coverage.coverage_fraction) * r.coverage.measured_area_m2 * 1e4;

@@ -104,6 +104,7 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
               {"laser", t.laser},
               {"fine", t.fine}};
     if (t.dwell_s > 0) e["dwell_s"] = t.dwell_s;
+    if (t.touch_up) e["touch_up"] = true;
     if (t.kind == TargetKind::clean && i < r.coverage.target_measured.size()) {
       e["measured"] = r.coverage.target_measured[i] != 0;
       if (std::isfinite(r.coverage.target_standoff_mm[i])) e["standoff_mm"] = r.coverage.target_standoff_mm[i];
@@ -219,6 +220,8 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                  {"plan_failures", r.safety.plan_failures},
                  {"min_coverage", job.safety.min_coverage}};
   j["uncovered"] = patches;
+  j["touch_up"] = {{"enabled", r.touch_up_enabled}, {"min_mm2", r.touch_up_min_mm2}, {"patches", r.touch_up.spots},
+                   {"arcs", r.touch_up.arcs}, {"targets", r.touch_up.targets}, {"clean_length_mm", r.touch_up.clean_length_mm}};
   j["verdict"] = verdict_name(job_verdict(r, o.force));
   j["programs"] = programs_written(r, job, o.force);
   if (o.program) {

@@ -224,6 +224,8 @@ void validate(const PlanParams& p) {
           p.station_spacing_mm, "must be > 0");
   require(std::isfinite(p.bridge_gap_mm) && p.bridge_gap_mm >= 0 && p.bridge_gap_mm <= 1000, "plan.bridge_gap_mm",
           p.bridge_gap_mm, "must be in [0, 1000] mm");
+  require(std::isfinite(p.touch_up_min_mm2) && p.touch_up_min_mm2 >= 0 && p.touch_up_min_mm2 <= 1e6, "plan.touch_up_min_mm2",
+          p.touch_up_min_mm2, "must be in [0, 1e6] mm2");
   require(p.points.normal_k >= 3, "plan.normal_k", static_cast<double>(p.points.normal_k), "must be >= 3");
   validate(p.process);
 }
@@ -233,6 +235,41 @@ Plan plan_path(const PointCloud& part_cloud, const NeighbourIndex& index, const 
   validate(params);
   return plan_from_points(cleaning_points(part_cloud, index, slices, params.points), part_cloud, index, slices, params,
                           regions);
+}
+
+void update_metrics(Plan& plan) {
+  // Times along the focal-point path (module comment of process.hpp).
+  PlanMetrics& m = plan.metrics;
+  m = PlanMetrics{};
+  std::vector<char> cleaned(plan.points.size(), 0);
+  for (const LayerPlan& lp : plan.layers)
+    for (int i : lp.points) cleaned[static_cast<std::size_t>(i)] = 1;
+  double area = 0, corr_sum = 0;
+  for (std::size_t i = 0; i < plan.points.size(); ++i) {
+    if (cleaned[i]) area += plan.points[i].area_mm2;
+    m.max_correction_mm = std::max(m.max_correction_mm, std::fabs(plan.points[i].correction_mm));
+    corr_sum += std::fabs(plan.points[i].correction_mm);
+  }
+  m.mean_correction_mm = plan.points.empty() ? 0.0 : corr_sum / static_cast<double>(plan.points.size());
+  m.surface_area_m2 = area * 1e-6;
+  const auto& ts = plan.path.targets;
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    const Target& t = ts[i];
+    double move = 0;
+    if (i > 0 && t.region == ts[i - 1].region) {
+      const double d = (t.focus - ts[i - 1].focus).norm();
+      move = t.speed_mm_s > 0 ? d / t.speed_mm_s : 0.0;
+      if (t.laser) m.clean_length_mm += d, m.clean_time_s += move;
+    }
+    m.cycle_time_s += move + t.dwell_s;
+    m.clean_time_s += t.dwell_s;
+    if (t.kind == TargetKind::clean) ++m.clean_targets;
+  }
+  m.targets = ts.size();
+  m.ideal_area_rate_m2_per_h = plan.rates.area_rate_mm2_s * 1e-6 * 3600;
+  m.efficiency_m2_per_h = m.cycle_time_s > 0 ? m.surface_area_m2 / (m.cycle_time_s / 3600) : 0.0;
+  m.utilisation = m.cycle_time_s > 0 ? m.clean_time_s / m.cycle_time_s : 0.0;
+  m.cell_cycle_time_s = m.cycle_time_s;
 }
 
 Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_cloud, const NeighbourIndex& index,
@@ -573,37 +610,7 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
     }
   }
 
-  // Metrics (module comment of process.hpp): times along the focal-point path.
-  PlanMetrics& m = plan.metrics;
-  std::vector<char> cleaned(plan.points.size(), 0);
-  for (const LayerPlan& lp : plan.layers)
-    for (int i : lp.points) cleaned[static_cast<std::size_t>(i)] = 1;
-  double area = 0, corr_sum = 0;
-  for (std::size_t i = 0; i < plan.points.size(); ++i) {
-    if (cleaned[i]) area += plan.points[i].area_mm2;
-    m.max_correction_mm = std::max(m.max_correction_mm, std::fabs(plan.points[i].correction_mm));
-    corr_sum += std::fabs(plan.points[i].correction_mm);
-  }
-  m.mean_correction_mm = corr_sum / static_cast<double>(plan.points.size());
-  m.surface_area_m2 = area * 1e-6;
-  const auto& ts = plan.path.targets;
-  for (std::size_t i = 0; i < ts.size(); ++i) {
-    const Target& t = ts[i];
-    double move = 0;
-    if (i > 0 && t.region == ts[i - 1].region) {
-      const double d = (t.focus - ts[i - 1].focus).norm();
-      move = t.speed_mm_s > 0 ? d / t.speed_mm_s : 0.0;
-      if (t.laser) m.clean_length_mm += d, m.clean_time_s += move;
-    }
-    m.cycle_time_s += move + t.dwell_s;
-    m.clean_time_s += t.dwell_s;
-    if (t.kind == TargetKind::clean) ++m.clean_targets;
-  }
-  m.targets = ts.size();
-  m.ideal_area_rate_m2_per_h = plan.rates.area_rate_mm2_s * 1e-6 * 3600;
-  m.efficiency_m2_per_h = m.cycle_time_s > 0 ? m.surface_area_m2 / (m.cycle_time_s / 3600) : 0.0;
-  m.utilisation = m.cycle_time_s > 0 ? m.clean_time_s / m.cycle_time_s : 0.0;
-  m.cell_cycle_time_s = m.cycle_time_s;
+  update_metrics(plan);
   if (regions.size() > 1)
     plan.notes.push_back(fmt::format("{} regions: cycle_time_s is the robot's; cell_cycle_time_s adds the moves and "
                                      "part turns between them (robot.turn_time_s)",

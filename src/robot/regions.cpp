@@ -26,6 +26,46 @@ Eigen::Isometry3d pose_of(const Target& t) {
   return p;
 }
 
+/// The reachability of every target of r.plan, region by region, and its statistics (r's reach,
+/// jumps, steps, margins, per-region notes); returns the number of reachable targets.
+std::size_t solve_reach(RegionsResult& r, const RobotSetup& setup, const RobotModel& model) {
+  std::size_t reachable = 0;
+  r.jumps = r.laser_on_jumps = 0;
+  r.max_step_deg = r.max_step_laser_on_deg = r.max_step_laser_off_deg = 0;
+  const auto& ts = r.plan.path.targets;
+  r.reach.assign(ts.size(), {});
+  r.min_j5_deg = 1e300;
+  r.min_limit_margin_deg = 1e300;
+  for (std::size_t reg = 0; reg < r.ranges.size(); ++reg) {
+    std::vector<std::size_t> idx;
+    std::vector<Eigen::Isometry3d> poses;
+    std::vector<bool> laser;  // the move ending at the target is laser-on: no jump there (issue 14)
+    for (std::size_t i = 0; i < ts.size(); ++i)
+      if (ts[i].region == static_cast<int>(reg))
+        idx.push_back(i), poses.push_back(r.tcp_in_base(i)), laser.push_back(ts[i].laser);
+    if (idx.empty()) continue;
+    const ReachResult rr = solve_path(model, setup.flange_to_tcp, poses, setup.reach, laser);
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      r.reach[idx[k]] = rr.targets[k];
+      if (rr.targets[k].reachable) ++reachable;
+    }
+    r.jumps += rr.jumps;
+    r.laser_on_jumps += rr.laser_on_jumps;
+    r.max_step_deg = std::max(r.max_step_deg, rr.max_step_deg);
+    r.max_step_laser_on_deg = std::max(r.max_step_laser_on_deg, rr.max_step_laser_on_deg);
+    r.max_step_laser_off_deg = std::max(r.max_step_laser_off_deg, rr.max_step_laser_off_deg);
+    if (rr.configuration >= 0) {
+      r.min_j5_deg = std::min(r.min_j5_deg, rr.min_j5_deg);
+      r.min_limit_margin_deg = std::min(r.min_limit_margin_deg, rr.min_limit_margin_deg);
+    }
+    if (!rr.note.empty()) r.notes.push_back(fmt::format("region {}: {}", reg + 1, rr.note));
+  }
+  if (r.min_j5_deg > 1e299) r.min_j5_deg = 0;
+  if (r.min_limit_margin_deg > 1e299) r.min_limit_margin_deg = 0;
+  r.reachable_fraction = ts.empty() ? 0.0 : double(reachable) / double(ts.size());
+  return reachable;
+}
+
 struct Attempt {
   RegionsResult r;
   std::size_t reachable = 0;
@@ -50,38 +90,29 @@ Attempt attempt(int n, double facing, const std::vector<CleaningPoint>& points, 
     }
   }
   r.plan = plan_from_points(points, cloud, index, slices, pp, r.ranges);
-  const auto& ts = r.plan.path.targets;
-  r.reach.assign(ts.size(), {});
-  r.min_j5_deg = 1e300;
-  r.min_limit_margin_deg = 1e300;
-  for (std::size_t reg = 0; reg < r.ranges.size(); ++reg) {
-    std::vector<std::size_t> idx;
-    std::vector<Eigen::Isometry3d> poses;
-    std::vector<bool> laser;  // the move ending at the target is laser-on: no jump there (issue 14)
-    for (std::size_t i = 0; i < ts.size(); ++i)
-      if (ts[i].region == static_cast<int>(reg))
-        idx.push_back(i), poses.push_back(r.tcp_in_base(i)), laser.push_back(ts[i].laser);
-    if (idx.empty()) continue;
-    const ReachResult rr = solve_path(model, setup.flange_to_tcp, poses, setup.reach, laser);
-    for (std::size_t k = 0; k < idx.size(); ++k) {
-      r.reach[idx[k]] = rr.targets[k];
-      if (rr.targets[k].reachable) ++a.reachable;
-    }
-    r.jumps += rr.jumps;
-    r.laser_on_jumps += rr.laser_on_jumps;
-    r.max_step_deg = std::max(r.max_step_deg, rr.max_step_deg);
-    r.max_step_laser_on_deg = std::max(r.max_step_laser_on_deg, rr.max_step_laser_on_deg);
-    r.max_step_laser_off_deg = std::max(r.max_step_laser_off_deg, rr.max_step_laser_off_deg);
-    if (rr.configuration >= 0) {
-      r.min_j5_deg = std::min(r.min_j5_deg, rr.min_j5_deg);
-      r.min_limit_margin_deg = std::min(r.min_limit_margin_deg, rr.min_limit_margin_deg);
-    }
-    if (!rr.note.empty()) r.notes.push_back(fmt::format("region {}: {}", reg + 1, rr.note));
-  }
-  if (r.min_j5_deg > 1e299) r.min_j5_deg = 0;
-  if (r.min_limit_margin_deg > 1e299) r.min_limit_margin_deg = 0;
-  r.reachable_fraction = ts.empty() ? 0.0 : double(a.reachable) / double(ts.size());
+  a.reachable = solve_reach(r, setup, model);
   return a;
+}
+
+/// The notes on a solved plan: unreachable targets, joint jumps, the regions.
+void summary_notes(RegionsResult& r, std::size_t reachable, const RobotSetup& setup, const RobotModel& model) {
+  const int hi = setup.regions > 0 ? setup.regions : setup.max_regions;
+  if (r.reachable_fraction < 1.0)
+    r.notes.push_back(fmt::format("{} of {} targets are not reachable by the {} with up to {} regions",
+                                  r.plan.path.targets.size() - reachable, r.plan.path.targets.size(), model.name,
+                                  hi));
+  if (r.laser_on_jumps > 0)
+    r.notes.push_back(fmt::format("{} joint jump{} above {} deg on laser-on moves (best of up to {} regions, {} kept): "
+                                  "the safety gate refuses them",
+                                  r.laser_on_jumps, r.laser_on_jumps == 1 ? "" : "s", setup.reach.max_joint_step_deg, hi,
+                                  r.ranges.size()));
+  else if (r.jumps > 0)
+    r.notes.push_back(fmt::format("{} joint jump{} above {} deg, all on laser-off moves: the robot reorients the "
+                                  "tool there with the laser off",
+                                  r.jumps, r.jumps == 1 ? "" : "s", setup.reach.max_joint_step_deg));
+  if (r.ranges.size() > 1)
+    r.notes.push_back(fmt::format("{} regions of {:.1f} deg: the part is turned between them", r.ranges.size(),
+                                  360.0 / static_cast<double>(r.ranges.size())));
 }
 
 }  // namespace
@@ -122,23 +153,15 @@ RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const Point
     if (all) break;
   }
   RegionsResult r = std::move(best.r);
-  if (r.reachable_fraction < 1.0)
-    r.notes.push_back(fmt::format("{} of {} targets are not reachable by the {} with up to {} regions",
-                                  r.plan.path.targets.size() - best.reachable, r.plan.path.targets.size(), model.name,
-                                  hi));
-  if (r.laser_on_jumps > 0)
-    r.notes.push_back(fmt::format("{} joint jump{} above {} deg on laser-on moves (best of up to {} regions, {} kept): "
-                                  "the safety gate refuses them",
-                                  r.laser_on_jumps, r.laser_on_jumps == 1 ? "" : "s", setup.reach.max_joint_step_deg, hi,
-                                  r.ranges.size()));
-  else if (r.jumps > 0)
-    r.notes.push_back(fmt::format("{} joint jump{} above {} deg, all on laser-off moves: the robot reorients the "
-                                  "tool there with the laser off",
-                                  r.jumps, r.jumps == 1 ? "" : "s", setup.reach.max_joint_step_deg));
-  if (r.ranges.size() > 1)
-    r.notes.push_back(fmt::format("{} regions of {:.1f} deg: the part is turned between them", r.ranges.size(),
-                                  360.0 / static_cast<double>(r.ranges.size())));
+  summary_notes(r, best.reachable, setup, model);
   return r;
+}
+
+void resolve_reach(RegionsResult& r, const RobotSetup& setup) {
+  const RobotModel& model = robot_model(setup.model);
+  r.notes.clear();
+  const std::size_t reachable = solve_reach(r, setup, model);
+  summary_notes(r, reachable, setup, model);
 }
 
 Program build_program(const RegionsResult& r, const RobotSetup& setup, const ToolData& tool, double travel_speed_mm_s,

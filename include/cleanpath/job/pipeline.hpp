@@ -13,6 +13,7 @@
 #include "cleanpath/cloud/point_cloud.hpp"
 #include "cleanpath/job/config.hpp"
 #include "cleanpath/plan/plan.hpp"
+#include "cleanpath/plan/touch_up.hpp"
 #include "cleanpath/preprocess/neighbours.hpp"
 #include "cleanpath/preprocess/preprocess.hpp"
 #include "cleanpath/robot/regions.hpp"
@@ -56,6 +57,9 @@ struct JobResult {
   double apex_coverage = 0;            ///< the same for the top 5 % of the part's height
   UnscannedSummary unscanned;
   std::vector<UncoveredPatch> uncovered;  ///< the measured surface no footprint covers, largest first
+  TouchUpResult touch_up;                 ///< the touch-up pass (plan.touch_up), empty when none was needed
+  bool touch_up_enabled = false;          ///< plan.touch_up as the job set it
+  double touch_up_min_mm2 = 0;            ///< plan.touch_up_min_mm2 as the job set it
   UnscannedPolicy unscanned_policy = UnscannedPolicy::skip;  ///< plan.unscanned the plan followed
   SafetyReport safety;
   std::vector<StageStats> stages;  ///< every stage's points in/out and wall time, in order

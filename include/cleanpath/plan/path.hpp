@@ -32,6 +32,7 @@ struct Target {
   bool laser = false;     ///< laser on during the move that ends here
   bool fine = false;      ///< stop exactly here (step mode dwell, laser switching, path ends)
   double dwell_s = 0;     ///< step mode: time spent at this target with the laser on
+  bool touch_up = false;  ///< part of the touch-up pass (plan/touch_up.hpp)
 
   Eigen::Vector3d tool_axis() const { return orientation * Eigen::Vector3d::UnitZ(); }
 };

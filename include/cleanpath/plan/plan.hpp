@@ -88,6 +88,8 @@ struct PlanParams {
   ProcessParams process;               ///< mode and laser
   UnscannedPolicy unscanned = UnscannedPolicy::skip;  ///< plan.unscanned
   double bridge_gap_mm = 30;           ///< plan.bridge_gap_mm (the model's support map)
+  bool touch_up = true;                ///< plan.touch_up: the touch-up pass over uncovered patches (plan/touch_up.hpp)
+  double touch_up_min_mm2 = 100;       ///< plan.touch_up_min_mm2: smaller uncovered patches are left (and reported)
   /// Not a setting: the part's surface model the pipeline built (nullptr: stations in scan gaps are
   /// skipped and no support map is applied, as before the model existed). Not owned.
   const SurfaceModel* model = nullptr;
@@ -139,6 +141,10 @@ struct Plan {
 /// Deterministic. Throws Error for bad params or when no slice has a cleaning point.
 Plan plan_path(const PointCloud& part_cloud, const NeighbourIndex& index, const Slices& slices,
                const PlanParams& params, const std::vector<AzimuthRange>& regions = {});
+
+/// Recomputes plan.metrics from its points, layers and path (after the path changed, e.g. by the
+/// touch-up pass); the pipeline's verified figures (covered area, cell cycle) are reset to 0.
+void update_metrics(Plan& plan);
 
 /// Builds the path from given cleaning points (plan_path minus the point extraction).
 Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_cloud, const NeighbourIndex& index,

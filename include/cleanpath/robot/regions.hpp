@@ -64,6 +64,10 @@ RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const Point
                            const NeighbourIndex& index, const Slices& slices, const PlanParams& plan_params,
                            const RobotSetup& setup);
 
+/// Solves the reachability of r.plan again, after its path changed (the touch-up pass), with the
+/// same regions; reach, statistics and notes are replaced.
+void resolve_reach(RegionsResult& r, const RobotSetup& setup);
+
 /// The controller-neutral program (post/program.hpp): one routine per region, targets = TCP in the
 /// work object frame (the part frame at calibration, the region's turn applied), joints and confdata
 /// from the reachability result.

@@ -1,0 +1,2 @@
+plan:
+  touch_up_min_mm2: -5

@@ -1,0 +1,2 @@
+plan:
+  touch_up: maybe
