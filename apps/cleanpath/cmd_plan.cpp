@@ -49,6 +49,12 @@ std::string metrics_text(const JobResult& r) {
                    "coverage", 100 * r.coverage.coverage_fraction, 100 * r.coverage.part_coverage_fraction,
                    100 * r.apex_coverage, 100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm,
                    r.coverage.standoff_error_mm.max, r.coverage.standoff_error_mm.rms, r.coverage.incidence_deg.max);
+  if (r.touch_up.arcs > 0)
+    s += fmt::format("{:<16}{} uncovered patch{} of >= {:.0f} mm2 cleaned by {} short arc{} ({:.2f} m laser-on): coverage "
+                     "{:.2f} -> {:.2f} %\n",
+                     "touch-up", r.touch_up.spots, r.touch_up.spots == 1 ? "" : "es", r.touch_up_min_mm2, r.touch_up.arcs,
+                     r.touch_up.arcs == 1 ? "" : "s", r.touch_up.clean_length_mm / 1000, 100 * r.coverage_before_touch_up,
+                     100 * r.coverage.coverage_fraction);
   if (r.unscanned.area_m2 >= kReportedUnscannedM2)
     s += fmt::format("{:<16}{}: {}\n", "UNSCANNED", describe(r.unscanned),
                      r.unscanned_policy == UnscannedPolicy::skip     ? "NOT CLEANED (plan.unscanned = skip)"
@@ -92,6 +98,10 @@ std::vector<std::string> program_header(const JobResult& r, const JobConfig& job
   header.push_back(fmt::format("coverage {:.2f} % of the scanned area, standoff error max {:.3f} mm, incidence max {:.2f} deg",
                                100 * r.coverage.coverage_fraction, r.coverage.standoff_error_mm.max,
                                r.coverage.incidence_deg.max));
+  if (r.touch_up.arcs > 0)
+    header.push_back(fmt::format("touch-up: {} arc{} over {} uncovered patch{} (coverage {:.2f} % before it)", r.touch_up.arcs,
+                                 r.touch_up.arcs == 1 ? "" : "s", r.touch_up.spots, r.touch_up.spots == 1 ? "" : "es",
+                                 100 * r.coverage_before_touch_up));
   if (r.unscanned.area_m2 >= kReportedUnscannedM2)
     header.push_back(fmt::format("{}: {}", r.unscanned_policy == UnscannedPolicy::revolve ? "NOT MEASURED" : "NOT CLEANED",
                                  describe(r.unscanned)));

@@ -152,6 +152,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     r.uncovered = uncovered_patches(r.coverage);
   };
   verify_coverage();
+  r.coverage_before_touch_up = r.coverage.coverage_fraction;
 
   // The touch-up pass (issue 16): the uncovered patches above plan.touch_up_min_mm2 cleaned by short
   // arcs, appended to each region's path, then everything verified again (one round).

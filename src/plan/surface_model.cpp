@@ -100,6 +100,9 @@ double ring_value(const std::vector<double>& d, double theta) {
   return (1 - b) * d[static_cast<std::size_t>(i0)] + b * d[static_cast<std::size_t>(i1)];
 }
 
+/// Fewest points whose median a deviation cell takes (fewer: filled from its neighbours).
+std::size_t kMinCellPoints = 12;
+
 double median(std::vector<double>& v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
@@ -232,7 +235,7 @@ SurfaceModel::SurfaceModel(const PointCloud& cloud, const NeighbourIndex& index,
     d.assign(row.size(), 0.0);
     k.assign(row.size(), 0);
     for (std::size_t c = 0; c < row.size(); ++c)
-      if (row[c].size() >= 3) d[c] = median(row[c]), k[c] = 1;
+      if (row[c].size() >= kMinCellPoints) d[c] = median(row[c]), k[c] = 1;
   }
   // Unknown cells: harmonic interpolation (Gauss-Seidel, fixed order: deterministic).
   for (int sweep = 0; sweep < 3000; ++sweep) {

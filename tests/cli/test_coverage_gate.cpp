@@ -71,19 +71,21 @@ TEST(CoverageGate, BelowTheMinimumTheCliRefusesAndListsThePatches) {
                            "--pose", "random"})
                 .exit_code,
             0);
-  // A minimum no plan reaches: refused, with the patches.
+  // The adaptive layering (equal slant bands that abut, out-of-focus line ends) without the touch-up
+  // pass misses 1.3 % of this scan: below the default 99.5 %, refused, with the patches. (The focus
+  // layering covers 100.00 % of it.)
   // (h = 120 as test_plan_cli: with h = 100 this scan's first layer transition loops below the rim
   // and the clearance check refuses it; DEVELOPERS.md, known problems.)
   const auto refused = test::run_cli({"plan", scan, "-o", (dir / "a").string(), "--set", "segment.h_mm=120", "--set",
-                                      "safety.min_coverage=1"});
+                                      "segment.layering=adaptive", "--set", "plan.touch_up=false"});
   EXPECT_EQ(refused.exit_code, 3) << refused.err;
-  EXPECT_NE(refused.err.find("is below safety.min_coverage 100.00 %"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("is below safety.min_coverage 99.50 %"), std::string::npos) << refused.err;
   EXPECT_NE(refused.err.find("  uncovered: "), std::string::npos) << refused.err;
   const auto j = nlohmann::json::parse(test::read_bytes(dir / "a/plan.json"));
   EXPECT_EQ(j["verdict"], "refused");
   EXPECT_FALSE(j["safety"]["ok"].get<bool>());
   ASSERT_EQ(j["safety"]["plan_failures"].size(), 1u);
-  EXPECT_EQ(j["safety"]["min_coverage"], 1.0);
+  EXPECT_EQ(j["safety"]["min_coverage"], 0.995);
   ASSERT_GT(j["uncovered"].size(), 0u);
   const auto& p = j["uncovered"][0];
   EXPECT_GT(p["area_mm2"].get<double>(), 0.0);
@@ -94,11 +96,29 @@ TEST(CoverageGate, BelowTheMinimumTheCliRefusesAndListsThePatches) {
   EXPECT_TRUE(noted) << j["notes"].dump();
   // The gate off: the same plan passes.
   const auto passed = test::run_cli({"plan", scan, "-o", (dir / "b").string(), "--set", "segment.h_mm=120", "--set",
-                                     "safety.min_coverage=0"});
+                                     "segment.layering=adaptive", "--set", "plan.touch_up=false", "--set", "safety.min_coverage=0"});
   EXPECT_EQ(passed.exit_code, 0) << passed.err;
   const auto k = nlohmann::json::parse(test::read_bytes(dir / "b/plan.json"));
   EXPECT_TRUE(k["safety"]["plan_failures"].empty());
   EXPECT_EQ(k["uncovered"].size(), j["uncovered"].size()) << "the patches are reported whatever the gate";
+  EXPECT_EQ(k["touch_up"]["arcs"], 0);
+
+  // The default: the touch-up pass cleans the patches of >= 100 mm2, says so, and what it leaves is
+  // smaller than any of them.
+  const auto touched = test::run_cli({"plan", scan, "-o", (dir / "c").string(), "--set", "segment.h_mm=120", "--set",
+                                      "segment.layering=adaptive", "--set", "safety.min_coverage=0"});
+  EXPECT_EQ(touched.exit_code, 0) << touched.err;
+  EXPECT_NE((touched.out + touched.err).find("touch-up"), std::string::npos) << touched.out << touched.err;
+  const auto t = nlohmann::json::parse(test::read_bytes(dir / "c/plan.json"));
+  EXPECT_GT(t["touch_up"]["arcs"].get<int>(), 0);
+  EXPECT_GT(t["metrics"]["coverage_fraction"].get<double>(), k["metrics"]["coverage_fraction"].get<double>());
+  std::size_t flagged = 0;
+  for (const auto& e : t["targets"]) flagged += e.value("touch_up", false) ? 1 : 0;
+  EXPECT_EQ(flagged, t["touch_up"]["targets"].get<std::size_t>());
+  double before = 0, after = 0;
+  for (const auto& p : k["uncovered"]) before += p["area_mm2"].get<double>();
+  for (const auto& p : t["uncovered"]) after += p["area_mm2"].get<double>();
+  EXPECT_LT(after, 0.5 * before);
 }
 
 }  // namespace

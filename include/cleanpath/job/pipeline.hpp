@@ -58,6 +58,7 @@ struct JobResult {
   UnscannedSummary unscanned;
   std::vector<UncoveredPatch> uncovered;  ///< the measured surface no footprint covers, largest first
   TouchUpResult touch_up;                 ///< the touch-up pass (plan.touch_up), empty when none was needed
+  double coverage_before_touch_up = 0;    ///< coverage_fraction of the plan before the touch-up pass
   bool touch_up_enabled = false;          ///< plan.touch_up as the job set it
   double touch_up_min_mm2 = 0;            ///< plan.touch_up_min_mm2 as the job set it
   UnscannedPolicy unscanned_policy = UnscannedPolicy::skip;  ///< plan.unscanned the plan followed

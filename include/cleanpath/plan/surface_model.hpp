@@ -14,7 +14,7 @@
 // deviation from revolution e(theta, t) (the residual u - f(t), e.g. a part that is not perfectly
 // revolved, or a slightly tilted fitted axis) is the median residual in cells of about `cell_mm` of
 // surface (rows in t, each row split in azimuth by its circumference), interpolated bilinearly;
-// cells with fewer than 3 points are filled by harmonic (Laplace) interpolation from the measured
+// cells with fewer than 8 points are filled by harmonic (Laplace) interpolation from the measured
 // ones, so holes are bridged smoothly and a large unscanned area continues the measured shape. The
 // model surface is u = g(theta, t) = f(t) + e(theta, t); the interior of the part (the solid the
 // shell encloses, above the base plane) is u < g.
