@@ -72,6 +72,7 @@ std::string metrics_text(const JobResult& r) {
                    "utilisation {:.0f} %\n",
                    "efficiency", m.efficiency_m2_per_h, m.laser_on_rate_m2_per_h, m.ideal_area_rate_m2_per_h,
                    100 * m.utilisation);
+  for (const std::string& a : r.plan_advice) s += fmt::format("{:<16}{}\n", "advice", a);
   s += fmt::format("{:<16}{}\n", "safety", r.safety.summary());
   return s;
 }

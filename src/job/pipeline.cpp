@@ -110,6 +110,26 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   segp.meridian = &meridian;
   r.slices = segment(r.part, segp);
   r.stages.push_back({"segment", r.part.size(), r.slices.slices.size(), since(t0)});
+  // The line's in-focus band (focus layering): where the part curves so that a line of h leaves the
+  // depth of focus, its ends are fired out of focus or twice; a shorter line (the scanner set to it,
+  // and segment.h_mm) spaces the rings the same and travels faster (same fluence). Advice only: the
+  // scanner's line length is the cell's setting, not the program's.
+  if (segp.layering == Layering::focus && !r.slices.layers.empty()) {
+    double wa = 0, wb = 0;
+    for (const Layer& L : r.slices.layers) {
+      const double a = meridian.area_between(L.z_min, L.z_max);
+      wa += a, wb += a * L.band_mm;
+    }
+    const double band = wa > 0 ? wb / wa : segp.h_mm;
+    if (band < 0.9 * segp.h_mm) {
+      r.suggested_line_mm = 5 * std::floor(band / 5);
+      r.plan_advice.push_back(fmt::format(
+          "line: on this part the {:.0f} mm galvo line stays in focus over {:.0f} mm on average (area-weighted): its ends are "
+          "fired out of focus or twice; a {:.0f} mm line (the scanner set to it, and segment.h_mm={:.0f}) would cover it "
+          "with less overlap at a higher rate (compare: cleanpath compare-layering SCAN --set segment.h_mm={:.0f})",
+          segp.h_mm, band, r.suggested_line_mm, r.suggested_line_mm, r.suggested_line_mm));
+    }
+  }
 
   t0 = Clock::now();
   r.plan = plan_path(r.part, *r.index, r.slices, plan_params);
@@ -124,6 +144,8 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     r.robot = std::move(reg);
     r.stages.push_back({"robot", r.plan.path.targets.size(), r.robot->ranges.size(), since(t0)});
   }
+
+  for (const std::string& a : r.plan_advice) r.plan.notes.push_back(a);
 
   t0 = Clock::now();
   const CoverageParams cp = coverage_params(job);

@@ -266,6 +266,7 @@ std::vector<Layer> focus_layers(const Profile& prof, const SegmentParams& params
   const double seam = std::max(0.0, params.seam_mm);
   constexpr double kStep = 0.5;
   std::vector<double> c, lo, hi;  // ring arc lengths and their reaches
+  std::vector<double> band;       // in-focus band of each ring's line (a reach to a profile end: h/2)
   double reached = 0;             // covered from the base up to here
   while (true) {
     const bool base = c.empty();  // the first ring: its line must reach the base
@@ -293,6 +294,7 @@ std::vector<Layer> focus_layers(const Profile& prof, const SegmentParams& params
       best_down = focus_reach(prof, best, -1, params), best_up = focus_reach(prof, best, +1, params);
     }
     c.push_back(best), lo.push_back(best - best_down.mm), hi.push_back(best + best_up.mm);
+    band.push_back((best_down.ends ? 0.5 * params.h_mm : best_down.mm) + (best_up.ends ? 0.5 * params.h_mm : best_up.mm));
     check_layer_count(double(c.size()), S, params, "meridian");
     if (best_up.ends || best + best_up.mm >= S) break;
     reached = std::max(best + best_up.mm, reached + 1.0);
@@ -309,6 +311,7 @@ std::vector<Layer> focus_layers(const Profile& prof, const SegmentParams& params
     L.slant_mm = prof.arc_at(L.z_max) - prof.arc_at(L.z_min);
     L.ring_z = prof.z_at_arc(c[k]);
     L.ring_r = lerp_at(prof.s, prof.r, c[k]);
+    L.band_mm = std::min(band[k], params.h_mm);
   }
   return layers;
 }

@@ -58,6 +58,10 @@ struct JobResult {
   UnscannedSummary unscanned;
   std::vector<UncoveredPatch> uncovered;  ///< the measured surface no footprint covers, largest first
   TouchUpResult touch_up;                 ///< the touch-up pass (plan.touch_up), empty when none was needed
+  /// The galvo line length the focus layering found in focus on average, when well under segment.h_mm
+  /// (5 mm steps; 0: none to suggest), and the advice line (also in the plan's notes).
+  double suggested_line_mm = 0;
+  std::vector<std::string> plan_advice;
   double coverage_before_touch_up = 0;    ///< coverage_fraction of the plan before the touch-up pass
   bool touch_up_enabled = false;          ///< plan.touch_up as the job set it
   double touch_up_min_mm2 = 0;            ///< plan.touch_up_min_mm2 as the job set it

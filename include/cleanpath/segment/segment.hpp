@@ -102,6 +102,9 @@ struct Layer {
   /// at this height, where the layering computed the line's reach). NaN: at the slice centroids.
   double ring_z = std::numeric_limits<double>::quiet_NaN();
   double ring_r = 0;            ///< the profile radius at ring_z
+  /// Focus layering: the meridian length the ring's line covers in focus and within the incidence
+  /// limit (<= h; h where it is not what limits the reach); 0 for the other layerings.
+  double band_mm = 0;
 };
 
 struct Slice {
