@@ -45,10 +45,14 @@ int run_synth(SynthArgs a) {
   const std::filesystem::path tp = truth_path(out_path);
   write_cloud(out_path, r.cloud, wo);
   write_file_atomic(tp, truth);
-  out(fmt::format("{}: {} L {} D {}: {} points ({} surface, {} outliers, {} stand; {} occluded, {} in holes); truth {}\n",
-                       out_path.string(), shape_name(r.truth.shape.kind), r.truth.shape.length_mm,
-                       r.truth.shape.diameter_mm, r.cloud.size(), r.truth.surface_points, r.truth.outlier_points,
-                       r.truth.stand_points, r.truth.occluded_removed, r.truth.hole_removed, tp.string()));
+  const std::string hollow =
+      a.p.inner_wall_mm > 0 ? fmt::format(", {} inner skin, {} rim face (wall {} mm)", r.truth.inner_points,
+                                          r.truth.rim_points, a.p.inner_wall_mm)
+                            : std::string();
+  out(fmt::format("{}: {} L {} D {}{}: {} points ({} surface{}, {} outliers, {} stand; {} occluded, {} in holes); truth {}\n",
+                  out_path.string(), shape_name(r.truth.shape.kind), r.truth.shape.length_mm, r.truth.shape.diameter_mm,
+                  a.p.flip ? " apex down" : "", r.cloud.size(), r.truth.surface_points, hollow, r.truth.outlier_points,
+                  r.truth.stand_points, r.truth.occluded_removed, r.truth.hole_removed, tp.string()));
   return kExitOk;
 }
 
@@ -70,6 +74,10 @@ const Register reg{{"synth", "Simulate a radome scan with known ground truth (sy
                       app.add_option("--holes", a->p.holes, "Missing discs");
                       app.add_option("--hole-radius", a->p.hole_radius_mm, "Radius of each missing disc (mm)");
                       app.add_flag("--stand", a->p.stand, "Add a base stand (plate + legs) under the rim");
+                      app.add_option("--inner", a->p.inner_wall_mm,
+                                     "Hollow shell: scan the inner skin (the shape offset inward by WALL_MM) and the rim "
+                                     "face too (0 = outer skin only)");
+                      app.add_flag("--flip", a->p.flip, "The part lies apex down (180 deg about x before --pose)");
                       app.add_option("--pose", a->p.pose, "identity | random | \"rx,ry,rz,tx,ty,tz\" (degrees, mm)");
                       app.add_option("--seed", a->p.seed, "Random seed");
                       app.add_option("--encoding", a->encoding,

@@ -35,7 +35,7 @@ constexpr std::size_t kClusterSize = 12;   ///< flying pixels per cluster
 constexpr double kStandFraction = 0.05;    ///< stand points, as a fraction of `points`
 
 // ---- Counter-based random numbers ------------------------------------------------------------
-enum Stream : std::uint64_t { surface = 1, noise, hole, box, flying, stand, pose_rng };
+enum Stream : std::uint64_t { surface = 1, noise, hole, box, flying, stand, pose_rng, inner, rim };
 
 
 struct Rng {
@@ -66,14 +66,19 @@ void for_each_index(std::size_t n, F f) {
 // inverse solves the cell's quadratic exactly, so u, and then (r(u), z(u)), are exact on the surface.
 class AreaSampler {
  public:
-  explicit AreaSampler(const Profile& prof) : prof_(prof) {
+  explicit AreaSampler(const Profile& prof)
+      : AreaSampler([&prof](double u) { return synth_detail::area_density(prof.at(u)); }, prof.u_max) {}
+  /// Over u in [0, u_max] with the area density `density(u)` (per unit u).
+  template <class Density>
+  AreaSampler(Density density, double u_max) : u_max_(u_max) {
     w_.resize(kCells + 1);
     cum_.resize(kCells + 1);
-    h_ = prof.u_max / kCells;
-    for (std::size_t i = 0; i <= kCells; ++i) w_[i] = synth_detail::area_density(prof.at(h_ * static_cast<double>(i)));
+    h_ = u_max / kCells;
+    for (std::size_t i = 0; i <= kCells; ++i) w_[i] = density(h_ * static_cast<double>(i));
     cum_[0] = 0;
     for (std::size_t i = 0; i < kCells; ++i) cum_[i + 1] = cum_[i] + 0.5 * h_ * (w_[i] + w_[i + 1]);
   }
+  double total() const { return cum_.back(); }  ///< the area (trapezoid rule over the cells)
   double u_of(double U) const {
     const double t = U * cum_.back();
     const auto it = std::upper_bound(cum_.begin(), cum_.end(), t);
@@ -84,12 +89,12 @@ class AreaSampler {
     const double disc = std::max(0.0, b * b + 4.0 * a * rem);
     const double den = b + std::sqrt(disc);
     const double tau = den > 0 ? 2.0 * rem / den : 0.0;
-    return std::clamp(h_ * static_cast<double>(i) + std::clamp(tau, 0.0, h_), 0.0, prof_.u_max);
+    return std::clamp(h_ * static_cast<double>(i) + std::clamp(tau, 0.0, h_), 0.0, u_max_);
   }
 
  private:
   static constexpr std::size_t kCells = 1 << 14;
-  const Profile& prof_;
+  double u_max_ = 0;
   double h_ = 0;
   std::vector<double> w_, cum_;
 };
@@ -104,6 +109,49 @@ SurfaceSample surface_point(const Profile& prof, double u, double phi) {
   const double c = std::cos(phi), s = std::sin(phi);
   return {{q.r * c, q.r * s, q.z}, {n.x() * c, n.x() * s, n.y()}};
 }
+
+/// The inner skin of a hollow shell: the profile offset inward by the wall w, over the parameter
+/// range [u0, u1] where it lies above the base plane and off the axis (synth.hpp).
+struct InnerSkin {
+  const Profile& prof;
+  double w;
+  double u0 = 0, u1 = 0;
+
+  Eigen::Vector2d at(double u) const {  // (r, z)
+    const ProfilePoint q = prof.at(u);
+    const Eigen::Vector2d n = q.normal();
+    return {q.r - w * n.x(), q.z - w * n.y()};
+  }
+  /// 2 pi r |d(r, z)/du| by central differences (a density only: its errors bend the sampling
+  /// density by far less than a percent, never the positions, which are exact offsets).
+  double density(double u) const {
+    const double h = 1e-6 * prof.u_max;
+    const double a = std::max(0.0, u - h), b = std::min(prof.u_max, u + h);
+    const Eigen::Vector2d d = (at(b) - at(a)) / (b - a);
+    return 2 * kPi * std::max(0.0, at(u).x()) * d.norm();
+  }
+  InnerSkin(const Profile& p, double wall) : prof(p), w(wall) {
+    // First sign change of f on a 4096-step grid from `from`, refined by bisection.
+    auto first_root = [&](auto f, double from) {
+      constexpr int kSteps = 4096;
+      double a = from;
+      for (int k = 1; k <= kSteps; ++k) {
+        double b = from + (prof.u_max - from) * k / kSteps;
+        if (f(b) >= 0) {
+          for (int it = 0; it < 100; ++it) {
+            const double m = 0.5 * (a + b);
+            (f(m) >= 0 ? b : a) = m;
+          }
+          return b;
+        }
+        a = b;
+      }
+      return prof.u_max;
+    };
+    u0 = at(0).y() >= 0 ? 0.0 : first_root([&](double u) { return at(u).y(); }, 0.0);
+    u1 = first_root([&](double u) { return at(u).x() <= 0 ? 1.0 : -1.0; }, u0);
+  }
+};
 
 double parse_number(const std::string& text, const std::string& whole) {
   double v = 0;
@@ -129,6 +177,13 @@ void validate(const SynthParams& p) {
   if (p.holes > 10000) fail(fmt::format("synth: --holes must be <= 10000 (got {})", p.holes));
   if (!std::isfinite(p.hole_radius_mm) || p.hole_radius_mm <= 0)
     fail(fmt::format("synth: --hole-radius must be > 0 mm (got {})", p.hole_radius_mm));
+  if (!std::isfinite(p.inner_wall_mm) || p.inner_wall_mm < 0)
+    fail(fmt::format("synth: --inner must be a wall thickness >= 0 mm (got {})", p.inner_wall_mm));
+  const double R = 0.5 * p.shape.diameter_mm;
+  if (p.inner_wall_mm >= 0.25 * std::min(R, p.shape.length_mm))
+    fail(fmt::format("synth: --inner {} mm is too thick for a part of radius {} mm and length {} mm (at most a quarter "
+                     "of the smaller)",
+                     p.inner_wall_mm, R, p.shape.length_mm));
 }
 
 }  // namespace
@@ -173,7 +228,8 @@ Eigen::Isometry3d synth_pose(const std::string& pose, std::uint64_t seed) {
 SynthResult synth_radome(const SynthParams& params) {
   validate(params);
   const Profile prof = synth_detail::make_profile(params.shape);
-  const Eigen::Isometry3d pose = synth_pose(params.pose, params.seed);
+  Eigen::Isometry3d pose = synth_pose(params.pose, params.seed);
+  if (params.flip) pose = pose * Eigen::Isometry3d(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()));
   const Rng rng{params.seed};
   const AreaSampler sampler(prof);
   const double L = prof.L, R = prof.R, D = 2 * R;
@@ -185,6 +241,8 @@ SynthResult synth_radome(const SynthParams& params) {
   if (truth.shape.kind == RadomeShapeKind::blunted_cone) truth.shape.nose_radius_mm = prof.rn;
   truth.pose = pose;
   truth.seed = params.seed;
+  truth.flip = params.flip;
+  truth.inner_wall_mm = params.inner_wall_mm;
 
   // Scanner stations: evenly in azimuth, 1.5 * max(L, D) from the axis, heights spread over (0, L).
   const double standoff = 1.5 * size;
@@ -229,6 +287,37 @@ SynthResult synth_radome(const SynthParams& params) {
     if (state[i] == 0 && params.noise_mm > 0) s.p += params.noise_mm * rng.gauss(noise, i, 0) * s.n;
     pts[i] = s;
   });
+
+  // Hollow shell: the inner skin (offset inward, area-uniform at the outer density) and the rim
+  // face (annulus at z = 0), kept whole (synth.hpp).
+  std::vector<SurfaceSample> inner_pts, rim_pts;
+  if (params.inner_wall_mm > 0) {
+    const InnerSkin skin(prof, params.inner_wall_mm);
+    const AreaSampler outer_area(prof);
+    const double span = skin.u1 - skin.u0;
+    const AreaSampler inner_area([&](double u) { return skin.density(skin.u0 + u); }, span);
+    const double per_mm2 = static_cast<double>(n) / outer_area.total();
+    const double ri = std::max(0.0, skin.at(skin.u0).x());
+    truth.inner_base_radius_mm = ri;
+    inner_pts.resize(static_cast<std::size_t>(std::llround(per_mm2 * inner_area.total())));
+    rim_pts.resize(static_cast<std::size_t>(std::llround(per_mm2 * kPi * (R * R - ri * ri))));
+    for_each_index(inner_pts.size(), [&](std::size_t k) {
+      const double u = skin.u0 + inner_area.u_of(rng.uniform(inner, k, 0));
+      const double phi = 2 * kPi * rng.uniform(inner, k, 1);
+      const Eigen::Vector2d q = skin.at(u), nn = prof.at(u).normal();
+      const double c = std::cos(phi), s = std::sin(phi);
+      SurfaceSample smp{{q.x() * c, q.x() * s, q.y()}, {-nn.x() * c, -nn.x() * s, -nn.y()}};
+      if (params.noise_mm > 0) smp.p += params.noise_mm * rng.gauss(inner, k, 1) * smp.n;
+      inner_pts[k] = smp;
+    });
+    for_each_index(rim_pts.size(), [&](std::size_t k) {
+      const double r = std::sqrt(ri * ri + rng.uniform(rim, k, 0) * (R * R - ri * ri));
+      const double phi = 2 * kPi * rng.uniform(rim, k, 1);
+      SurfaceSample smp{{r * std::cos(phi), r * std::sin(phi), 0.0}, {0, 0, -1}};
+      if (params.noise_mm > 0) smp.p += params.noise_mm * rng.gauss(rim, k, 1) * smp.n;
+      rim_pts[k] = smp;
+    });
+  }
 
   // Outliers: uniform in the bounding box enlarged by 20 %, and flying-pixel clusters strung along
   // a station's view ray at the silhouette (where the ray grazes the surface).
@@ -306,7 +395,9 @@ SynthResult synth_radome(const SynthParams& params) {
   truth.surface_points = n - truth.occluded_removed - truth.hole_removed;
   truth.outlier_points = n_out;
   truth.stand_points = n_stand;
-  const std::size_t total = truth.surface_points + n_out + n_stand;
+  truth.inner_points = inner_pts.size();
+  truth.rim_points = rim_pts.size();
+  const std::size_t total = truth.surface_points + inner_pts.size() + rim_pts.size() + n_out + n_stand;
   PointCloud& cloud = res.cloud;
   cloud.positions.resize(total);
   cloud.normals.resize(total);
@@ -319,6 +410,12 @@ SynthResult synth_radome(const SynthParams& params) {
     cloud.normals[o] = (rot * pts[i].n).cast<float>();
     res.label[o++] = 0;
   }
+  for (const auto* sheet : {&inner_pts, &rim_pts})
+    for (const SurfaceSample& smp : *sheet) {
+      cloud.positions[o] = (pose * smp.p).cast<float>();
+      cloud.normals[o] = (rot * smp.n).cast<float>();
+      res.label[o++] = 3;
+    }
   for (std::size_t k = 0; k < n_out; ++k) {
     cloud.positions[o] = (pose * outl[k]).cast<float>();
     cloud.normals[o] = Eigen::Vector3f::Zero();  // an outlier has no surface
@@ -352,16 +449,23 @@ std::string truth_to_json(const SynthTruth& t, const SynthParams& p) {
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) m.push_back(M(r, c));
   j["pose_shape_to_file"] = m;
-  j["counts"] = {{"cloud_points", t.surface_points + t.outlier_points + t.stand_points},
+  j["counts"] = {{"cloud_points", t.surface_points + t.inner_points + t.rim_points + t.outlier_points + t.stand_points},
                  {"surface_points", t.surface_points},
+                 {"inner_points", t.inner_points},
+                 {"rim_points", t.rim_points},
                  {"outlier_points", t.outlier_points},
                  {"stand_points", t.stand_points},
                  {"hole_removed", t.hole_removed},
                  {"occluded_removed", t.occluded_removed}};
+  j["hollow"] = {{"inner_wall_mm", t.inner_wall_mm}, {"inner_base_radius_mm", t.inner_base_radius_mm},
+                 {"note", "outer skin = the shape; inner skin = the shape offset inward by inner_wall_mm (cut at z = 0); "
+                          "rim face = annulus at z = 0 between inner_base_radius_mm and the base radius; labels 3"}};
+  j["flip"] = t.flip;
   j["seed"] = t.seed;
   j["params"] = {{"points", p.points},     {"views", p.views},   {"noise_mm", p.noise_mm},
                  {"outliers", p.outliers}, {"holes", p.holes},   {"hole_radius_mm", p.hole_radius_mm},
-                 {"stand", p.stand},       {"pose", p.pose}};
+                 {"stand", p.stand},       {"pose", p.pose},     {"inner_wall_mm", p.inner_wall_mm},
+                 {"flip", p.flip}};
   ojson holes = ojson::array();
   for (const auto& c : t.hole_centres) holes.push_back(vec3(c));
   j["hole_centres_mm"] = holes;
@@ -448,6 +552,18 @@ SynthTruth read_truth(const std::filesystem::path& path) {
   t.stand_points = rd.count(rd.need(counts, "counts", "stand_points"), "counts.stand_points");
   t.hole_removed = rd.count(rd.need(counts, "counts", "hole_removed"), "counts.hole_removed");
   t.occluded_removed = rd.count(rd.need(counts, "counts", "occluded_removed"), "counts.occluded_removed");
+  // Optional (truth files before the hollow shells had none): a single sheet, base down.
+  if (counts.contains("inner_points")) t.inner_points = rd.count(counts.at("inner_points"), "counts.inner_points");
+  if (counts.contains("rim_points")) t.rim_points = rd.count(counts.at("rim_points"), "counts.rim_points");
+  if (j.contains("hollow")) {
+    const auto& h = j.at("hollow");
+    t.inner_wall_mm = rd.number(rd.need(h, "hollow", "inner_wall_mm"), "hollow.inner_wall_mm");
+    t.inner_base_radius_mm = rd.number(rd.need(h, "hollow", "inner_base_radius_mm"), "hollow.inner_base_radius_mm");
+  }
+  if (j.contains("flip")) {
+    if (!j.at("flip").is_boolean()) rd.bad("flip", "'flip' must be true or false");
+    t.flip = j.at("flip").get<bool>();
+  }
   const auto& seed = rd.need(j, "", "seed");
   if (!seed.is_number_unsigned()) rd.bad("seed", "'seed' must be a non-negative integer");
   t.seed = seed.get<std::uint64_t>();

@@ -592,3 +592,109 @@ TEST(SynthCli, BadParamsExit2WithOneLineAndNoOutput) {
   const auto r = test::run_cli({"synth", "radom", "-o", out});
   EXPECT_TRUE(contains(r.err, "unknown target 'radom'") && contains(r.err, "available: radome")) << r.err;
 }
+
+// ---- Hollow shells (issue 17): inner skin, rim face, apex down ----------------------------------
+
+TEST(SynthHollow, OuterSkinUnchangedInnerAtTheWallRimAtTheBase) {
+  constexpr double kWall = 12.0;
+  for (const RadomeShapeKind kind : kKinds) {
+    const RadomeShape s = make_shape(kind, kind == RadomeShapeKind::ellipsoid ? 0.6 : 1.3);
+    SCOPED_TRACE(label(s));
+    SynthParams p = params_for(s, 20000, "random");
+    const SynthResult single = synth_radome(p);
+    p.inner_wall_mm = kWall;
+    const SynthResult r = synth_radome(p);
+    // The outer skin is the same, point for point.
+    ASSERT_GE(r.cloud.size(), single.cloud.size());
+    ASSERT_EQ(r.truth.surface_points, single.truth.surface_points);
+    for (std::size_t i = 0; i < single.truth.surface_points; ++i) {
+      ASSERT_EQ(r.cloud.positions[i], single.cloud.positions[i]);
+      ASSERT_EQ(r.cloud.normals[i], single.cloud.normals[i]);
+      ASSERT_EQ(r.label[i], 0);
+    }
+    EXPECT_EQ(r.truth.inner_wall_mm, kWall);
+    EXPECT_EQ(r.cloud.size(), r.truth.surface_points + r.truth.inner_points + r.truth.rim_points);
+    // The inner skin's area is a little less than the outer's (same density): between 85 and 100 %.
+    EXPECT_GT(r.truth.inner_points, 0.85 * static_cast<double>(r.truth.surface_points));
+    EXPECT_LT(r.truth.inner_points, r.truth.surface_points);
+    const double R = 0.5 * s.diameter_mm;
+    const double ri = r.truth.inner_base_radius_mm;
+    // The rim face's inner edge is where the inner skin meets the base plane: at the wall's distance.
+    EXPECT_LE(ri, R - kWall + 1e-6);
+    EXPECT_NEAR(s.distance_to_surface(Eigen::Vector3d(ri, 0, 0)), kWall, 1e-3);
+    // The rim face's share of the points is its area's share: pi (R^2 - ri^2) / outer area.
+    const double rim_expected = kPi * (R * R - ri * ri) / s.area_mm2() * 20000;
+    EXPECT_NEAR(static_cast<double>(r.truth.rim_points), rim_expected, 1.0);
+    for (std::size_t i = r.truth.surface_points; i < r.cloud.size(); ++i) {
+      ASSERT_EQ(r.label[i], 3);
+      const Eigen::Vector3d q = to_shape(r.truth, r.cloud.positions[i]);
+      const Eigen::Vector3d n = r.truth.pose.linear().transpose() * r.cloud.normals[i].cast<double>();
+      const double rho = std::hypot(q.x(), q.y());
+      if (i < r.truth.surface_points + r.truth.inner_points) {
+        // At the wall's distance from the outer surface (float positions: 1e-3 mm), inside it,
+        // above the base plane, the normal facing the cavity (towards the axis or down).
+        ASSERT_NEAR(s.distance_to_surface(q), kWall, 2e-3) << q.transpose();
+        ASSERT_LT(rho, s.radius_at(q.z()));
+        ASSERT_GE(q.z(), -1e-3);
+        const Eigen::Vector3d no = s.normal_at(s.closest_point(q));
+        ASSERT_LT((n + no).norm(), 1e-4);  // the inner normal is minus the outer one
+      } else {
+        ASSERT_NEAR(q.z(), 0.0, 1e-3);
+        ASSERT_GE(rho, ri - 1e-3);
+        ASSERT_LE(rho, R + 1e-3);
+        ASSERT_NEAR(n.z(), -1.0, 1e-6);
+      }
+    }
+  }
+}
+
+TEST(SynthHollow, DeterministicAndFlippedApexDown) {
+  SynthParams p = params_for(make_shape(RadomeShapeKind::tangent_ogive, 1.2), 20000);
+  p.inner_wall_mm = 10;
+  p.noise_mm = 0.3;
+  p.views = 3;
+  p.stand = true;
+  const SynthResult a = synth_radome(p);
+  set_thread_count(1);
+  const SynthResult one = synth_radome(p);
+  set_thread_count(0);
+  EXPECT_EQ(a.cloud.positions, one.cloud.positions);
+  EXPECT_EQ(a.cloud.normals, one.cloud.normals);
+  EXPECT_EQ(a.label, one.label);
+  // Labels in order: outer, inner + rim, stand.
+  const auto count = [&](std::uint8_t l) { return static_cast<std::size_t>(std::count(a.label.begin(), a.label.end(), l)); };
+  EXPECT_EQ(count(3), a.truth.inner_points + a.truth.rim_points);
+  EXPECT_EQ(count(2), a.truth.stand_points);
+  // Apex down: the same points turned 180 deg about x (identity pose): z -> -z, y -> -y.
+  p.flip = true;
+  const SynthResult f = synth_radome(p);
+  ASSERT_EQ(f.cloud.size(), a.cloud.size());
+  EXPECT_TRUE(f.truth.flip);
+  for (std::size_t i = 0; i < a.cloud.size(); i += 97) {
+    EXPECT_EQ(f.cloud.positions[i].x(), a.cloud.positions[i].x());
+    EXPECT_NEAR(f.cloud.positions[i].y(), -a.cloud.positions[i].y(), 1e-3);
+    EXPECT_NEAR(f.cloud.positions[i].z(), -a.cloud.positions[i].z(), 1e-3);
+    // The truth pose includes the flip: it maps the shape point back exactly.
+    EXPECT_NEAR((to_shape(f.truth, f.cloud.positions[i]) - to_shape(a.truth, a.cloud.positions[i])).norm(), 0.0, 2e-3);
+  }
+  // The apex is the lowest point of the flipped scan.
+  float zmin = 1e9f;
+  for (std::size_t i = 0; i < f.cloud.size(); ++i)
+    if (f.label[i] == 0) zmin = std::min(zmin, f.cloud.positions[i].z());
+  EXPECT_LT(zmin, -0.99 * p.shape.length_mm);
+  // The truth file records both.
+  test::TempDir dir;
+  write_file_atomic(dir / "h.truth.json", truth_to_json(f.truth, p));
+  const SynthTruth t = read_truth(dir / "h.truth.json");
+  EXPECT_TRUE(t.flip);
+  EXPECT_EQ(t.inner_wall_mm, 10.0);
+  EXPECT_EQ(t.inner_points, f.truth.inner_points);
+  EXPECT_EQ(t.rim_points, f.truth.rim_points);
+  EXPECT_EQ(t.inner_base_radius_mm, f.truth.inner_base_radius_mm);
+  EXPECT_EQ(t.pose.matrix(), f.truth.pose.matrix());
+  // Bad walls are errors.
+  p.inner_wall_mm = -1;
+  EXPECT_THROW(synth_radome(p), Error);
+  p.inner_wall_mm = 200;  // a quarter of the radius 540 mm is 135
+  EXPECT_THROW(synth_radome(p), Error);
+}

@@ -53,7 +53,17 @@ struct RadomeShape {
 /// the bounding box enlarged by 20 %, 30 % in clusters of 12 "flying pixels" 10..150 mm along a
 /// station's ray that grazes the silhouette. Stand (not occluded): round(0.05 * points) on an
 /// annular plate 10 mm under the rim (0.85 R .. 1.15 R) and four legs (radius 0.03 D, 0.4 L long).
-/// Cloud order: surface points, outliers (normal 0, 0, 0), stand points.
+/// Hollow shell (inner_wall_mm = w > 0): the inside and the rim face are scanned too. The inner
+/// skin is the shape offset inward along its normal by w (p - w n), cut at the base plane z = 0
+/// and where it reaches the axis (a pointed tip); its samples are area-uniform at the outer skin's
+/// density, with normals pointing into the cavity (-n, towards the axis). The rim face is the
+/// annulus at z = 0 between the inner skin's base radius and R, normal -z. Both are kept whole
+/// whatever `views` (a hand-held scanner reaches inside through the open base: the simple choice,
+/// no occlusion), get the same noise along their normals, and no holes (holes are on the outer
+/// skin only). Valid while w is below the smallest radius of curvature of the profile and below R.
+/// flip: the part lies apex down: a 180 deg turn about x is applied before the pose (truth.pose is
+/// the whole shape -> file transform, the flip included).
+/// Cloud order: outer surface points, inner skin, rim face, outliers (normal 0, 0, 0), stand points.
 struct SynthParams {
   RadomeShape shape;
   std::size_t points = 200000;      ///< points on the surface before defects (area-uniform)
@@ -65,6 +75,8 @@ struct SynthParams {
   bool stand = false;               ///< add points of a base stand under the part
   std::string pose = "identity";    ///< identity | random | "rx,ry,rz,tx,ty,tz" (deg, mm)
   std::uint64_t seed = 1;
+  double inner_wall_mm = 0.0;       ///< > 0: hollow shell of this wall, inner skin and rim face scanned too
+  bool flip = false;                ///< apex down (180 deg about x before the pose)
 };
 
 /// Area-uniform samples of the TRUE surface (shape frame): rows every ~step_mm of meridian arc, each
@@ -86,6 +98,11 @@ struct SynthTruth {
   std::size_t stand_points = 0;
   std::size_t hole_removed = 0;
   std::size_t occluded_removed = 0;
+  double inner_wall_mm = 0.0;       ///< 0: a single sheet
+  std::size_t inner_points = 0;     ///< points on the inner skin (label 3)
+  std::size_t rim_points = 0;       ///< points on the rim face (label 3)
+  double inner_base_radius_mm = 0;  ///< the inner skin's radius at z = 0 (the rim face's inner edge)
+  bool flip = false;
   std::uint64_t seed = 1;
   std::vector<Eigen::Vector3d> hole_centres;  ///< shape frame; surface points within hole_radius_mm were removed
   std::vector<Eigen::Vector3d> stations;      ///< shape frame; scanner stations (empty when views = 0)
@@ -94,7 +111,8 @@ struct SynthTruth {
 struct SynthResult {
   PointCloud cloud;  ///< file frame, with normals of the true surface for surface points
   SynthTruth truth;
-  /// Per point: 0 surface, 1 outlier, 2 stand (so tests know which is which).
+  /// Per point: 0 (outer) surface, 1 outlier, 2 stand, 3 inner skin or rim face (so tests know
+  /// which is which).
   std::vector<std::uint8_t> label;
 };
 
