@@ -199,6 +199,14 @@ const std::vector<KeyDef>& keys() {
       {"preprocess.sor_std", "threshold T = mu + sor_std * sigma (paper eq. 4 text: 1); [0, 10] (beyond 10 sigma nothing is removed)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.preprocess.sor.std_mul = number(n, c, {0, 10}); },
        [](const JobConfig& j) { return num(j.preprocess.sor.std_mul); }},
+      {"preprocess.outer_skin", "hollow shells (issue 17): keep only the outer skin, the surface the laser sees from outside, "
+       "removing an inner skin, the rim face and whatever lies inside the shell or below its base plane (a stand); auto (when "
+       "a second sheet is found, up to 60 mm inside the outer one), on, off",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         j.outer_skin.mode = as_enum<OuterSkinMode>(
+             n, c, {{"auto", OuterSkinMode::automatic}, {"on", OuterSkinMode::on}, {"off", OuterSkinMode::off}});
+       },
+       [](const JobConfig& j) { return outer_skin_mode_name(j.outer_skin.mode); }},
       // ---- align (paper 2.1.3) ----
       {"align.axis", "symmetry axis: auto (fit a surface of revolution), paper (PCA, eqs. 5-11), x, y, z, or \"ax,ay,az\"",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {

@@ -10,6 +10,7 @@
 
 #include "cleanpath/align/align.hpp"
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/log.hpp"
 
 namespace cleanpath {
 namespace {
@@ -66,6 +67,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   // Every parameter first: a bad value stops before any work.
   check_calibration_limit(job);
   validate(job.preprocess);
+  validate(job.outer_skin);
   validate(job.segment);
   PlanParams plan_params = effective_plan_params(job);
   validate(plan_params);
@@ -80,6 +82,15 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   r.pre = preprocess(scan, job.preprocess);
   r.stages = r.pre.stages;
   check_part_size(r.pre.cloud, scan_name, job.part_size, true);
+
+  // Hollow shells (issue 17): the outer skin only, before the axis is fitted on it.
+  if (job.outer_skin.mode != OuterSkinMode::off) {
+    r.outer_skin = extract_outer_skin(r.pre.cloud, job.outer_skin, job.align);
+    r.stages.push_back({"outer_skin", r.pre.cloud.size(), r.outer_skin.cloud.size(), r.outer_skin.seconds});
+    if (r.outer_skin.applied || r.outer_skin.second_sheet) log::info("{}", r.outer_skin.summary());
+    if (r.outer_skin.applied) r.pre.cloud = std::move(r.outer_skin.cloud);
+    r.outer_skin.cloud = PointCloud{};
+  }
 
   auto t0 = Clock::now();
   r.frame = align(r.pre.cloud, job.align);

@@ -171,6 +171,7 @@ const std::vector<Case> kTable = {
     {"job_seam_huge.yaml", {"job", "-c", "{in}"}, "segment.seam_mm = 60 is out of range [0, 50] mm"},
     {"job_min_coverage_over_one.yaml", {"job", "-c", "{in}"}, "safety.min_coverage = 1.5 is out of range [0, 1]"},
     {"job_layering_unknown.yaml", {"job", "-c", "{in}"}, "'focused' is not one of focus, adaptive, paper"},
+    {"job_outer_skin_unknown.yaml", {"job", "-c", "{in}"}, "'maybe' is not one of auto, on, off"},
     // issue 15: every numeric key has a physical range, checked when the job loads (1e300, -1e300,
     // 1e20, beyond int, 0 where positive); integers are parsed without overflow
     {"job_rep_rate_huge.yaml", {"job", "-c", "{in}"}, "laser.rep_rate_khz = 1e+300 is out of range [1, 10000] kHz"},

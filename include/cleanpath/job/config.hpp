@@ -19,6 +19,7 @@
 
 #include "cleanpath/align/align.hpp"
 #include "cleanpath/plan/plan.hpp"
+#include "cleanpath/align/outer_skin.hpp"
 #include "cleanpath/preprocess/preprocess.hpp"
 #include "cleanpath/segment/segment.hpp"
 
@@ -73,6 +74,7 @@ struct PartSizeLimits {
 struct JobConfig {
   PartSizeLimits part_size;  ///< scan.min_size_mm, scan.max_size_mm
   PreprocessParams preprocess;
+  OuterSkinParams outer_skin;  ///< preprocess.outer_skin (applied after preprocess, before align)
   AlignParams align;
   SegmentParams segment;
   PlanParams plan;  ///< also tool.focal_mm and laser.*; plan.process.line_mm/field_w_mm follow segment.h_mm/w_mm

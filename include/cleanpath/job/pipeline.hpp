@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cleanpath/align/frame.hpp"
+#include "cleanpath/align/outer_skin.hpp"
 #include "cleanpath/cloud/point_cloud.hpp"
 #include "cleanpath/job/config.hpp"
 #include "cleanpath/plan/plan.hpp"
@@ -40,7 +41,11 @@ inline constexpr double kReportedUnscannedM2 = 0.001;
 struct JobResult {
   std::string scan_name;    ///< the scan file (or a description), for reports and program headers
   std::size_t scan_points = 0;
-  PreprocessResult pre;
+  PreprocessResult pre;     ///< pre.cloud: after the outer skin step when it removed points
+  /// The outer skin step (preprocess.outer_skin; its `cloud` emptied, the kept points are pre.cloud):
+  /// what was removed (points inside the outer skin and below the base plane, area estimate) and
+  /// the wall thickness. Default (points_in 0) when the step is off.
+  OuterSkinResult outer_skin;
   Frame frame;
   PointCloud part;          ///< the filtered cloud in the part frame
   Slices slices;

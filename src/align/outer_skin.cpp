@@ -1,0 +1,283 @@
+// The outer skin of a hollow shell (issue 17). See outer_skin.hpp for the method and its limits.
+#include "cleanpath/align/outer_skin.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "cleanpath/core/error.hpp"
+#include "cleanpath/core/log.hpp"
+
+namespace cleanpath {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kBinMm = 0.25;              ///< histogram bin of the offsets
+constexpr std::size_t kPointsPerCell = 24;   ///< sectors per theta bin: its points / this (1 .. 90)
+constexpr int kMaxSectors = 90;
+constexpr double kValley = 0.05;             ///< the first peak ends where it falls below this share of its height
+constexpr double kSecondPeak = 0.10;         ///< a second sheet's peak: at least this share of the first's
+constexpr double kFirstPeakSearchMm = 5.0;   ///< the outer sheet's peak is within this of the envelope
+constexpr double kMinCutMm = 2.0;
+constexpr std::size_t kFirstAxisPoints = 20000;
+
+}  // namespace
+
+OuterSkinMode parse_outer_skin_mode(const std::string& name) {
+  if (name == "auto" || name == "automatic") return OuterSkinMode::automatic;
+  if (name == "on" || name == "true") return OuterSkinMode::on;
+  if (name == "off" || name == "false") return OuterSkinMode::off;
+  fail("outer_skin: unknown value '" + name + "' (expected auto, on or off)");
+}
+
+std::string outer_skin_mode_name(OuterSkinMode mode) {
+  switch (mode) {
+    case OuterSkinMode::automatic: return "auto";
+    case OuterSkinMode::on: return "on";
+    case OuterSkinMode::off: return "off";
+  }
+  return "?";
+}
+
+void validate(const OuterSkinParams& p) {
+  if (!(p.max_wall_mm > 0 && p.max_wall_mm <= 1000))
+    fail(fmt::format("outer_skin: max_wall_mm must be in (0, 1000] mm, got {}", p.max_wall_mm));
+  if (!(p.min_second_sheet > 0 && p.min_second_sheet < 1))
+    fail(fmt::format("outer_skin: min_second_sheet must be in (0, 1), got {}", p.min_second_sheet));
+  if (!(p.cell_mm >= 1 && p.cell_mm <= 100)) fail(fmt::format("outer_skin: cell_mm must be in [1, 100] mm, got {}", p.cell_mm));
+}
+
+std::string OuterSkinResult::summary() const {
+  if (!applied)
+    return second_sheet ? "outer skin: a second sheet found but not removed"
+                        : "outer skin: one sheet (no second sheet within the wall limit), nothing removed";
+  std::string s = fmt::format("outer skin: {} of {} points removed ({} inside the outer skin, {} below the base plane; "
+                              "~{:.3f} m2)",
+                              removed_inside + removed_below, points_in, removed_inside, removed_below, removed_area_m2);
+  if (second_sheet) s += fmt::format(", wall {:.1f} mm (cut at {:.1f} mm)", wall_mm, cut_mm);
+  else s += fmt::format(", no second sheet (cut at {:.1f} mm)", cut_mm);
+  return s;
+}
+
+OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParams& params, const AlignParams& align_params) {
+  validate(params);
+  const auto t0 = std::chrono::steady_clock::now();
+  OuterSkinResult res;
+  res.points_in = cloud.size();
+  auto done = [&](OuterSkinResult& r) -> OuterSkinResult {
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return std::move(r);
+  };
+  if (params.mode == OuterSkinMode::off) {
+    res.cloud = cloud;
+    return done(res);
+  }
+  // A first axis on everything: two sheets a wall apart fit a revolution to about half the wall.
+  AlignParams ap = align_params;
+  ap.max_revolution_rms_ratio = std::max(ap.max_revolution_rms_ratio, 0.25);
+  if (ap.mode == AxisMode::paper) ap.mode = AxisMode::automatic;
+  // On a strided subset of at most kFirstAxisPoints (the axis is needed to a fraction of a degree).
+  PointCloud few;
+  const std::size_t stride = (cloud.size() + kFirstAxisPoints - 1) / kFirstAxisPoints;
+  for (std::size_t i = 0; i < cloud.size(); i += stride) few.positions.push_back(cloud.positions[i]);
+  Frame frame;
+  try {
+    frame = align(few, ap);
+  } catch (const Error& e) {
+    if (params.mode == OuterSkinMode::on) throw;
+    log::debug("outer skin: no first axis ({}); the cloud passes unchanged", e.message());
+    res.cloud = cloud;
+    return done(res);
+  }
+
+  // Meridian coordinates about the base centre: r, z in the half plane, azimuth phi.
+  const std::size_t n = cloud.size();
+  std::vector<double> r(n), z(n), phi(n), rho(n), theta(n);
+  double rho_max = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d q = frame.scan_to_part * cloud.positions[i].cast<double>();
+    r[i] = std::hypot(q.x(), q.y());
+    z[i] = q.z();
+    phi[i] = std::atan2(q.y(), q.x());
+    rho[i] = std::hypot(r[i], z[i]);
+    theta[i] = std::atan2(z[i], r[i]);  // [-pi/2, pi/2]
+    rho_max = std::max(rho_max, rho[i]);
+  }
+  const double dtheta = params.cell_mm / std::max(rho_max, 1.0);
+  const int nt = std::max(1, static_cast<int>(std::ceil(kPi / dtheta)));
+  auto tbin = [&](double th) { return std::clamp(static_cast<int>((th + 0.5 * kPi) / dtheta), 0, nt - 1); };
+  std::vector<std::size_t> bin_count(static_cast<std::size_t>(nt), 0);
+  for (std::size_t i = 0; i < n; ++i) ++bin_count[static_cast<std::size_t>(tbin(theta[i]))];
+  std::vector<int> sectors(static_cast<std::size_t>(nt));
+  std::vector<std::size_t> first_cell(static_cast<std::size_t>(nt) + 1, 0);
+  for (int b = 0; b < nt; ++b) {
+    const auto bb = static_cast<std::size_t>(b);
+    sectors[bb] = std::clamp(static_cast<int>(bin_count[bb] / kPointsPerCell), 1, kMaxSectors);
+    first_cell[bb + 1] = first_cell[bb] + static_cast<std::size_t>(sectors[bb]);
+  }
+  auto cell_of = [&](int b, double ph) {
+    const auto bb = static_cast<std::size_t>(b);
+    const int k = std::clamp(static_cast<int>((ph + kPi) / (2 * kPi) * sectors[bb]), 0, sectors[bb] - 1);
+    return first_cell[bb] + static_cast<std::size_t>(k);
+  };
+  // Envelope vertex per cell: the second-farthest point (one stray point does not lift it).
+  constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+  const std::size_t ncell = first_cell.back();
+  std::vector<std::size_t> best(ncell, kNone), second(ncell, kNone), cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t c = cell_of(tbin(theta[i]), phi[i]);
+    cell[i] = c;
+    if (best[c] == kNone || rho[i] > rho[best[c]]) {
+      second[c] = best[c];
+      best[c] = i;
+    } else if (second[c] == kNone || rho[i] > rho[second[c]]) {
+      second[c] = i;
+    }
+  }
+  auto vertex = [&](std::size_t c) { return second[c] != kNone ? second[c] : best[c]; };
+
+  // Offsets inward from the chords of the envelope from the point's cell to its two theta
+  // neighbours, the larger (a chord to a vertex on the rim face below would take the rim face
+  // for the outer skin; the other chord does not).
+  std::vector<double> d(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t v0 = vertex(cell[i]);
+    const int b = tbin(theta[i]);
+    const Eigen::Vector2d p(r[i], z[i]), a(r[v0], z[v0]);
+    bool any = false;
+    double off = -1e300;
+    for (const int nb : {b - 1, b + 1}) {
+      if (nb < 0 || nb >= nt) continue;
+      const std::size_t v1 = vertex(cell_of(nb, phi[i]));
+      if (v1 == kNone) continue;
+      const Eigen::Vector2d e = Eigen::Vector2d(r[v1], z[v1]) - a;
+      if (e.norm() < 1e-9) continue;
+      const Eigen::Vector2d t = e.normalized();
+      Eigen::Vector2d nn(t.y(), -t.x());
+      if (nn.dot(a) < 0) nn = -nn;  // outward: away from the base centre
+      off = std::max(off, nn.dot(a - p));
+      any = true;
+    }
+    d[i] = any ? off : rho[v0] - rho[i];
+  }
+
+  // The histogram of the offsets: the outer sheet's peak at 0, a second sheet's beyond a valley.
+  const int nb = std::max(8, static_cast<int>(std::ceil(params.max_wall_mm / kBinMm)));
+  std::vector<double> h(static_cast<std::size_t>(nb), 0.0), hs(h.size(), 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (d[i] >= params.max_wall_mm) continue;
+    h[static_cast<std::size_t>(std::clamp(static_cast<int>(std::max(d[i], 0.0) / kBinMm), 0, nb - 1))] += 1;
+  }
+  for (int k = 0; k < nb; ++k) {  // 5-bin box filter
+    double s = 0;
+    int m = 0;
+    for (int j = std::max(0, k - 2); j <= std::min(nb - 1, k + 2); ++j) s += h[static_cast<std::size_t>(j)], ++m;
+    hs[static_cast<std::size_t>(k)] = s / m;
+  }
+  const int search = std::min(nb, static_cast<int>(kFirstPeakSearchMm / kBinMm) + 1);
+  const int k0 = static_cast<int>(std::max_element(hs.begin(), hs.begin() + search) - hs.begin());
+  const double peak0 = hs[static_cast<std::size_t>(k0)];
+  int kv = k0;
+  while (kv < nb && hs[static_cast<std::size_t>(kv)] >= kValley * peak0) ++kv;
+  int k2 = -1;
+  double beyond = 0;
+  for (int k = kv; k < nb; ++k) {
+    beyond += h[static_cast<std::size_t>(k)];
+    if (k2 < 0 || hs[static_cast<std::size_t>(k)] > hs[static_cast<std::size_t>(k2)]) k2 = k;
+  }
+  res.second_sheet = k2 >= 0 && hs[static_cast<std::size_t>(k2)] >= kSecondPeak * peak0 &&
+                     beyond >= params.min_second_sheet * static_cast<double>(n);
+  double cut = std::max(kMinCutMm, kv * kBinMm);
+  if (res.second_sheet) {
+    // The middle of the gap: from the valley to where the second peak rises to a quarter of its height.
+    int kr = kv;
+    while (kr < k2 && hs[static_cast<std::size_t>(kr)] < 0.25 * hs[static_cast<std::size_t>(k2)]) ++kr;
+    cut = std::max(cut, 0.5 * (kv + kr) * kBinMm);
+  }
+  res.cut_mm = cut;
+  log::debug("outer skin: {} theta bins of {:.3g} deg, {} cells; offsets: first peak {:.2f} mm, valley {:.2f} mm, "
+             "second peak {:.2f} mm ({:.0f} points beyond the valley), cut {:.2f} mm",
+             nt, dtheta * 180 / kPi, ncell, k0 * kBinMm, kv * kBinMm, k2 * kBinMm, beyond, cut);
+
+  res.applied = params.mode == OuterSkinMode::on || res.second_sheet;
+  if (!res.applied) {
+    res.cloud = cloud;
+    return done(res);
+  }
+  // The rim face: within `cut` of the base plane, the chords from the rim's outer corner may run
+  // across the face; there a point's radial offset from the outermost points of its azimuth sector
+  // in that band decides too (a base wall sloped up to ~22 deg moves the outer skin inward by at
+  // most 0.4 cut over the band: it stays).
+  {
+    std::size_t in_band = 0;
+    for (std::size_t i = 0; i < n; ++i) in_band += std::abs(z[i]) <= cut;
+    const int ns = std::clamp(static_cast<int>(in_band / kPointsPerCell), 1, kMaxSectors);
+    std::vector<double> r1(static_cast<std::size_t>(ns), -1.0), r2(static_cast<std::size_t>(ns), -1.0);
+    auto sec = [&](std::size_t i) {
+      return static_cast<std::size_t>(std::clamp(static_cast<int>((phi[i] + kPi) / (2 * kPi) * ns), 0, ns - 1));
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      if (std::abs(z[i]) > cut) continue;
+      const std::size_t k = sec(i);
+      if (r[i] > r1[k]) r2[k] = r1[k], r1[k] = r[i];
+      else if (r[i] > r2[k]) r2[k] = r[i];
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      if (std::abs(z[i]) > cut) continue;
+      const std::size_t k = sec(i);
+      const double edge = r2[k] >= 0 ? r2[k] : r1[k];
+      d[i] = std::max(d[i], edge - r[i]);
+    }
+  }
+  std::vector<std::uint8_t> keep(n, 1);
+  std::vector<double> second_offsets;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (z[i] < -cut) {
+      keep[i] = 0;
+      ++res.removed_below;
+    } else if (d[i] > cut) {
+      keep[i] = 0;
+      ++res.removed_inside;
+      if (d[i] <= params.max_wall_mm && z[i] > 2 * cut) second_offsets.push_back(d[i]);
+    }
+  }
+  if (res.second_sheet && !second_offsets.empty()) {
+    auto mid = second_offsets.begin() + static_cast<std::ptrdiff_t>(second_offsets.size() / 2);
+    std::nth_element(second_offsets.begin(), mid, second_offsets.end());
+    res.wall_mm = *mid;
+  }
+  // The outer skin's area from the envelope (per theta bin the median vertex, revolved), and the
+  // removed area at the kept points' density.
+  {
+    std::vector<Eigen::Vector2d> prof;
+    for (int b = 0; b < nt; ++b) {
+      std::vector<double> rs, zs;
+      for (std::size_t c = first_cell[static_cast<std::size_t>(b)]; c < first_cell[static_cast<std::size_t>(b) + 1]; ++c) {
+        const std::size_t v = vertex(c);
+        if (v == kNone || z[v] < -cut) continue;
+        rs.push_back(r[v]);
+        zs.push_back(z[v]);
+      }
+      if (rs.empty()) continue;
+      std::nth_element(rs.begin(), rs.begin() + static_cast<std::ptrdiff_t>(rs.size() / 2), rs.end());
+      std::nth_element(zs.begin(), zs.begin() + static_cast<std::ptrdiff_t>(zs.size() / 2), zs.end());
+      prof.emplace_back(rs[rs.size() / 2], zs[zs.size() / 2]);
+    }
+    double area = 0;
+    for (std::size_t k = 1; k < prof.size(); ++k)
+      area += kPi * (prof[k].x() + prof[k - 1].x()) * (prof[k] - prof[k - 1]).norm();
+    const double kept = static_cast<double>(n - res.removed_inside - res.removed_below);
+    if (kept > 0) res.removed_area_m2 = area * 1e-6 * static_cast<double>(res.removed_inside + res.removed_below) / kept;
+  }
+  res.cloud = cloud;
+  res.cloud.filter(keep);
+  log::debug("{}", res.summary());
+  return done(res);
+}
+
+}  // namespace cleanpath

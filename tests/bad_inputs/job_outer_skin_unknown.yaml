@@ -1,0 +1,2 @@
+preprocess:
+  outer_skin: maybe
