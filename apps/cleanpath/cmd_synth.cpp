@@ -74,6 +74,8 @@ const Register reg{{"synth", "Simulate a radome scan with known ground truth (sy
                       app.add_option("--holes", a->p.holes, "Missing discs");
                       app.add_option("--hole-radius", a->p.hole_radius_mm, "Radius of each missing disc (mm)");
                       app.add_flag("--stand", a->p.stand, "Add a base stand (plate + legs) under the rim");
+                      app.add_option("--stand-fraction", a->p.stand_fraction,
+                                     "Stand points as a fraction of --points (0.05; 0.3 is about the part's density)");
                       app.add_option("--inner", a->p.inner_wall_mm,
                                      "Hollow shell: scan the inner skin (the shape offset inward by WALL_MM) and the rim "
                                      "face too (0 = outer skin only)");

@@ -26,6 +26,51 @@ constexpr double kFirstPeakSearchMm = 5.0;   ///< the outer sheet's peak is with
 constexpr double kMinCutMm = 2.0;
 constexpr std::size_t kFirstAxisPoints = 20000;
 
+constexpr double kBaseBinMm = 2.0;           ///< height bins of the base search
+constexpr int kBaseRun = 10;                 ///< consecutive wall-like bins that make the part's base
+constexpr int kBaseSectors = 36;
+constexpr double kBelowMm = 3.0;             ///< below the base plane by more than this: not the part
+
+/// The base plane's height along the first axis: the lower edge of the lowest run of kBaseRun
+/// height bins that look like the part's wall: their points cover at least 80 % of the azimuth
+/// sectors the best covered bin covers, and their radii spread (10 to 90 %) by less than
+/// max_spread (a stand's plate, a table or a turntable spread far wider; legs cover a few sectors).
+/// NaN when there is no such run.
+double find_base(const std::vector<double>& z, const std::vector<double>& r, const std::vector<double>& phi,
+                 double max_spread) {
+  const std::size_t n = z.size();
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  const double z0 = *std::min_element(z.begin(), z.end()), z1 = *std::max_element(z.begin(), z.end());
+  const int nb = std::clamp(static_cast<int>(std::ceil((z1 - z0) / kBaseBinMm)) + 1, 1, 100000);
+  std::vector<std::vector<double>> radii(static_cast<std::size_t>(nb));
+  std::vector<std::uint64_t> occ(static_cast<std::size_t>(nb), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto b = static_cast<std::size_t>(std::clamp(static_cast<int>((z[i] - z0) / kBaseBinMm), 0, nb - 1));
+    radii[b].push_back(r[i]);
+    const int k = std::clamp(static_cast<int>((phi[i] + kPi) / (2 * kPi) * kBaseSectors), 0, kBaseSectors - 1);
+    occ[b] |= std::uint64_t{1} << k;
+  }
+  int best_occ = 0;
+  for (const auto o : occ) best_occ = std::max(best_occ, __builtin_popcountll(o));
+  std::vector<char> wall(static_cast<std::size_t>(nb), 0);
+  for (std::size_t b = 0; b < radii.size(); ++b) {
+    auto& v = radii[b];
+    if (v.size() < 10 || __builtin_popcountll(occ[b]) < 0.8 * best_occ) continue;
+    auto q = [&](double f) {
+      auto it = v.begin() + static_cast<std::ptrdiff_t>(f * static_cast<double>(v.size() - 1));
+      std::nth_element(v.begin(), it, v.end());
+      return *it;
+    };
+    wall[b] = q(0.9) - q(0.1) <= max_spread;
+  }
+  for (int b = 0; b + kBaseRun <= nb; ++b) {
+    bool run = true;
+    for (int k = 0; k < kBaseRun && run; ++k) run = wall[static_cast<std::size_t>(b + k)] != 0;
+    if (run) return z0 + b * kBaseBinMm;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
 
 OuterSkinMode parse_outer_skin_mode(const std::string& name) {
@@ -60,7 +105,7 @@ std::string OuterSkinResult::summary() const {
                               "~{:.3f} m2)",
                               removed_inside + removed_below, points_in, removed_inside, removed_below, removed_area_m2);
   if (second_sheet) s += fmt::format(", wall {:.1f} mm (cut at {:.1f} mm)", wall_mm, cut_mm);
-  else s += fmt::format(", no second sheet (cut at {:.1f} mm)", cut_mm);
+  else if (removed_inside > 0) s += fmt::format(", no second sheet (cut at {:.1f} mm)", cut_mm);
   return s;
 }
 
@@ -95,15 +140,48 @@ OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParam
     return done(res);
   }
 
-  // Meridian coordinates about the base centre: r, z in the half plane, azimuth phi.
+  // Meridian coordinates about the base centre: r, z in the half plane, azimuth phi; z from the
+  // base plane the wall's lowest run of heights shows (find_base), not the fit's lowest points
+  // (which a stand or table below the rim would be).
   const std::size_t n = cloud.size();
   std::vector<double> r(n), z(n), phi(n), rho(n), theta(n);
+  auto meridian = [&](const Frame& f) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d q = f.scan_to_part * cloud.positions[i].cast<double>();
+      r[i] = std::hypot(q.x(), q.y());
+      z[i] = q.z();
+      phi[i] = std::atan2(q.y(), q.x());
+    }
+    return find_base(z, r, phi, params.max_wall_mm + 5);
+  };
+  double zb = meridian(frame);
+  auto count_below = [&](double base) {
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < n; ++i) k += z[i] < base - kBelowMm;
+    return k;
+  };
+  const std::size_t min_stand = std::max<std::size_t>(20, n / 100);
+  if (std::isfinite(zb) && count_below(zb) >= min_stand && count_below(zb) < n / 2) {
+    // Much below the base (a stand, a table): the first axis again without it.
+    PointCloud above;
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < n; ++i) m += z[i] >= zb - kBelowMm;
+    const std::size_t st = (m + kFirstAxisPoints - 1) / kFirstAxisPoints;
+    for (std::size_t i = 0, k = 0; i < n; ++i)
+      if (z[i] >= zb - kBelowMm && k++ % st == 0) above.positions.push_back(cloud.positions[i]);
+    try {
+      const Frame again = align(above, ap);
+      frame = again;
+      zb = meridian(frame);
+    } catch (const Error& e) {
+      log::debug("outer skin: no axis without the points below the base ({}); the first one stays", e.message());
+      zb = meridian(frame);
+    }
+  }
+  if (!std::isfinite(zb)) zb = 0;  // the fit's own base plane
   double rho_max = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d q = frame.scan_to_part * cloud.positions[i].cast<double>();
-    r[i] = std::hypot(q.x(), q.y());
-    z[i] = q.z();
-    phi[i] = std::atan2(q.y(), q.x());
+    z[i] -= zb;
     rho[i] = std::hypot(r[i], z[i]);
     theta[i] = std::atan2(z[i], r[i]);  // [-pi/2, pi/2]
     rho_max = std::max(rho_max, rho[i]);
@@ -204,7 +282,13 @@ OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParam
              "second peak {:.2f} mm ({:.0f} points beyond the valley), cut {:.2f} mm",
              nt, dtheta * 180 / kPi, ncell, k0 * kBinMm, kv * kBinMm, k2 * kBinMm, beyond, cut);
 
-  res.applied = params.mode == OuterSkinMode::on || res.second_sheet;
+  // Below the base plane: a stand, a table, a turntable (with a second sheet, below the cut).
+  const double below = res.second_sheet ? std::max(kBelowMm, cut) : kBelowMm;
+  std::size_t n_below = 0;
+  for (std::size_t i = 0; i < n; ++i) n_below += z[i] < -below;
+  const bool stand = n_below >= min_stand && n_below < n / 2;
+  const bool inside = params.mode == OuterSkinMode::on || res.second_sheet;
+  res.applied = inside || stand;
   if (!res.applied) {
     res.cloud = cloud;
     return done(res);
@@ -237,10 +321,10 @@ OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParam
   std::vector<std::uint8_t> keep(n, 1);
   std::vector<double> second_offsets;
   for (std::size_t i = 0; i < n; ++i) {
-    if (z[i] < -cut) {
+    if (z[i] < -below) {
       keep[i] = 0;
       ++res.removed_below;
-    } else if (d[i] > cut) {
+    } else if (inside && d[i] > cut) {
       keep[i] = 0;
       ++res.removed_inside;
       if (d[i] <= params.max_wall_mm && z[i] > 2 * cut) second_offsets.push_back(d[i]);
@@ -259,7 +343,7 @@ OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParam
       std::vector<double> rs, zs;
       for (std::size_t c = first_cell[static_cast<std::size_t>(b)]; c < first_cell[static_cast<std::size_t>(b) + 1]; ++c) {
         const std::size_t v = vertex(c);
-        if (v == kNone || z[v] < -cut) continue;
+        if (v == kNone || z[v] < -below) continue;
         rs.push_back(r[v]);
         zs.push_back(z[v]);
       }

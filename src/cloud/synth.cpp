@@ -32,7 +32,6 @@ constexpr std::size_t kMaxPoints = 100'000'000;
 constexpr double kMaxIncidenceDeg = 80.0;  ///< a scanner gets no return beyond this incidence
 constexpr double kFlyingFraction = 0.3;    ///< share of the outliers that are flying-pixel clusters
 constexpr std::size_t kClusterSize = 12;   ///< flying pixels per cluster
-constexpr double kStandFraction = 0.05;    ///< stand points, as a fraction of `points`
 
 // ---- Counter-based random numbers ------------------------------------------------------------
 enum Stream : std::uint64_t { surface = 1, noise, hole, box, flying, stand, pose_rng, inner, rim };
@@ -177,6 +176,8 @@ void validate(const SynthParams& p) {
   if (p.holes > 10000) fail(fmt::format("synth: --holes must be <= 10000 (got {})", p.holes));
   if (!std::isfinite(p.hole_radius_mm) || p.hole_radius_mm <= 0)
     fail(fmt::format("synth: --hole-radius must be > 0 mm (got {})", p.hole_radius_mm));
+  if (!(p.stand_fraction > 0 && p.stand_fraction <= 2))
+    fail(fmt::format("synth: --stand-fraction must be in (0, 2] (got {})", p.stand_fraction));
   if (!std::isfinite(p.inner_wall_mm) || p.inner_wall_mm < 0)
     fail(fmt::format("synth: --inner must be a wall thickness >= 0 mm (got {})", p.inner_wall_mm));
   const double R = 0.5 * p.shape.diameter_mm;
@@ -364,7 +365,7 @@ SynthResult synth_radome(const SynthParams& params) {
   });
 
   // Stand: an annular plate 10 mm under the rim (0.85 R .. 1.15 R) on four cylindrical legs.
-  const auto n_stand = params.stand ? static_cast<std::size_t>(std::llround(kStandFraction * static_cast<double>(n))) : 0;
+  const auto n_stand = params.stand ? static_cast<std::size_t>(std::llround(params.stand_fraction * static_cast<double>(n))) : 0;
   std::vector<SurfaceSample> stand_pts(n_stand);
   {
     const double zp = -10.0, ri = 0.85 * R, ro = 1.15 * R;

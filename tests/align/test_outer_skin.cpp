@@ -120,6 +120,36 @@ TEST(OuterSkin, SingleSheetsPassUnchangedInAuto) {
   }
 }
 
+// A stand scanned at about the part's density (plate 10 mm under the rim, four legs): separated
+// below the base plane, single sheet or hollow, base down or apex down.
+TEST(OuterSkin, StandsBelowTheRimAreSeparated) {
+  for (const double wall : {0.0, 12.0}) {
+    SynthParams sp;
+    sp.points = 60000;
+    sp.noise_mm = 0.3;
+    sp.stand = true;
+    sp.stand_fraction = 0.3;
+    sp.inner_wall_mm = wall;
+    sp.flip = wall > 0;
+    sp.pose = "random";
+    const SynthResult s = synth_radome(sp);
+    SCOPED_TRACE(wall);
+    const OuterSkinResult r = extract_outer_skin(s.cloud, {});
+    ASSERT_TRUE(r.applied);
+    EXPECT_EQ(r.second_sheet, wall > 0);
+    const Counts c = count_kept(s, r, std::max(wall, 1.0));
+    RecordProperty(fmt::format("wall{}", wall), fmt::format("stand kept {}/{}, outer kept {}/{}, removed below {}",
+                                                            c.stand_kept, c.stand, c.outer_kept, c.outer, r.removed_below));
+    // Every stand point lies 10 mm or more under the rim (0.3 mm noise on the part): all removed,
+    // and only they below the base plane.
+    EXPECT_EQ(c.stand_kept, 0u);
+    EXPECT_EQ(r.removed_below, c.stand);
+    EXPECT_GE(c.outer_kept, 0.995 * c.outer);
+    if (wall > 0) EXPECT_LE(c.inner_kept, 0.002 * c.inner);
+    else EXPECT_EQ(r.removed_inside, 0u);
+  }
+}
+
 TEST(OuterSkin, ModesAndBadParameters) {
   EXPECT_EQ(parse_outer_skin_mode("auto"), OuterSkinMode::automatic);
   EXPECT_EQ(parse_outer_skin_mode("on"), OuterSkinMode::on);

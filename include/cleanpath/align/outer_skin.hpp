@@ -3,9 +3,15 @@
 // well as the outside (a hand-held scan of a radome off the aircraft, a closed CAD solid with outer
 // skin, inner skin and rim), keep the surface the laser sees from outside.
 //
-// It lives in align/ because it needs an axis: a first surface-of-revolution fit on all points
-// (align() with a relaxed revolution limit, so that two sheets a wall apart still fit), then, in
-// that frame, the meridian half plane of each azimuth sector seen in polar coordinates (rho, theta)
+// It lives in align/ because it needs an axis: a first surface-of-revolution fit (align() with a
+// relaxed revolution limit, so that two sheets a wall apart still fit, on <= 20 k strided points).
+// The base plane is found from the heights, not from the fit's lowest points (which a stand would
+// be): the lower edge of the lowest 20 mm run of 2 mm height bins that look like the wall (points
+// in >= 80 % of the azimuth sectors the best bin fills, radii spread 10-90 % < max_wall_mm + 5 mm;
+// a stand's plate, a table or a turntable spread wider, legs fill few sectors). Points more than
+// 3 mm below it (with a second sheet: below the cut) are a stand, a table, a turntable: when they
+// are >= 1 % of the points (and < half) they are removed, in auto even for a single sheet, and the
+// first axis is fitted again without them. Then, in that frame, the meridian half plane of each azimuth sector seen in polar coordinates (rho, theta)
 // from the axis point on the base plane: a convex radome profile is star-shaped from there, so
 // along every ray the outer skin is the farthest sheet. Per (theta, azimuth) cell (theta bins of
 // ~8 mm of arc, sectors of >= 24 points per cell on average) the second-farthest point is an
@@ -15,9 +21,8 @@
 // first, >= min_second_sheet of the points) beyond the valley where the first falls below 5 % of
 // its height. The cut is the middle of the gap between the two peaks, which removes the inner skin,
 // most of the rim face (what lies farther than the cut from the outer wall: a corner band about
-// half a wall wide stays) and whatever lies inside the shell (a stand or fixture in the cavity);
-// points below the base plane by more than the cut (a stand, a table, a turntable under the rim)
-// go too. The wall thickness is the median offset of the second sheet's points.
+// half a wall wide stays) and whatever lies inside the shell (a stand or fixture in the cavity).
+// The wall thickness is the median offset of the second sheet's points.
 //
 // Limits: the profile must be star-shaped from the base centre (every convex radome, a dome, a
 // cone; not a re-entrant shape); a hole in the outer skin wider than a theta cell lets the inner

@@ -51,7 +51,7 @@ struct RadomeShape {
 /// never seen); then the hole discs (Euclidean radius around area-uniform centres) are removed; then
 /// noise moves the rest along the true normal. Outliers: round(outliers * points), 70 % uniform in
 /// the bounding box enlarged by 20 %, 30 % in clusters of 12 "flying pixels" 10..150 mm along a
-/// station's ray that grazes the silhouette. Stand (not occluded): round(0.05 * points) on an
+/// station's ray that grazes the silhouette. Stand (not occluded): round(stand_fraction * points) on an
 /// annular plate 10 mm under the rim (0.85 R .. 1.15 R) and four legs (radius 0.03 D, 0.4 L long).
 /// Hollow shell (inner_wall_mm = w > 0): the inside and the rim face are scanned too. The inner
 /// skin is the shape offset inward along its normal by w (p - w n), cut at the base plane z = 0
@@ -73,6 +73,9 @@ struct SynthParams {
   int holes = 0;                    ///< missing discs
   double hole_radius_mm = 40.0;
   bool stand = false;               ///< add points of a base stand under the part
+  /// Stand points as a fraction of `points` (0.05: sparser than the part, 0.3: about the part's
+  /// density per mm², as a scanner sees a stand beside the part); in (0, 2].
+  double stand_fraction = 0.05;
   std::string pose = "identity";    ///< identity | random | "rx,ry,rz,tx,ty,tz" (deg, mm)
   std::uint64_t seed = 1;
   double inner_wall_mm = 0.0;       ///< > 0: hollow shell of this wall, inner skin and rim face scanned too
