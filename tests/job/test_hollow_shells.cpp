@@ -1,6 +1,7 @@
 // Hollow shells through the whole job (issue 17), against the ground truth: a radome scanned inside
 // and out (inner skin, rim face) lying apex down, a closed CAD-like solid (outer skin, inner skin
-// 10 mm in, rim face) read from a binary STL, the same part either way up, and the real wok scan.
+// 10 mm in, rim face) read from a binary STL, the same part either way up, the real wok scan, and
+// the real wok made double-walled.
 // Every laser-on focal point must lie within the depth of focus of the OUTER true surface, the head
 // outside it, and the true outer surface must be covered (>= 99 %).
 #include <gtest/gtest.h>
@@ -10,9 +11,12 @@
 #include <map>
 #include <numbers>
 
+#include <fmt/format.h>
+
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/cloud/synth.hpp"
 #include "cleanpath/job/pipeline.hpp"
+#include "cleanpath/preprocess/preprocess.hpp"
 #include "support/test_support.hpp"
 #include "support/true_surface.hpp"
 
@@ -305,6 +309,84 @@ TEST(RealWok, PlansItsOuterSurface) {
   EXPECT_GT(on, 500u);
   EXPECT_EQ(inside, 0u);
   EXPECT_GT(r.coverage.coverage_fraction, 0.9);
+}
+
+}  // namespace
+}  // namespace cleanpath
+
+namespace cleanpath {
+namespace {
+
+// The issue's third case: a real scanned bowl made a closed, double-walled mesh, scaled to 1.3 m.
+// Here: the real wok (TSDF mesh) scaled to 1.3 m across, with an inner skin 10 mm in along its
+// vertex normals. The outer skin step must keep the outer skin and drop the inner one (judged by
+// which skin each point of the preprocessed scan lies on).
+TEST(RealWok, DoubleWalledAndScaledKeepsItsOuterSkin) {
+  CLEANPATH_REQUIRE_SHARED(wok, "data/snp_wok/part_scan.ply");
+  ReadOptions ro;
+  ro.units = Units::m;
+  ro.keep_mesh = true;
+  PointCloud outer = read_cloud(wok, ro);
+  ASSERT_TRUE(outer.is_mesh());
+  outer.colors.clear();
+  const Aabb box = bounding_box(outer);
+  scale(outer, static_cast<float>(1300.0 / box.extent().head<2>().maxCoeff()));
+  const Aabb big = bounding_box(outer);
+  // Vertex normals (area-weighted face normals), turned away from the base centre (a dome).
+  const Eigen::Vector3d c(0.5 * (big.min.x() + big.max.x()), 0.5 * (big.min.y() + big.max.y()), big.min.z());
+  std::vector<Eigen::Vector3d> vn(outer.size(), Eigen::Vector3d::Zero());
+  for (const Triangle& f : outer.faces) {
+    const Eigen::Vector3d a = outer.positions[f[0]].cast<double>(), b = outer.positions[f[1]].cast<double>(),
+                          e = outer.positions[f[2]].cast<double>();
+    const Eigen::Vector3d n = (b - a).cross(e - a);
+    for (const auto v : f) vn[v] += n;
+  }
+  constexpr double kWall = 10.0;
+  const auto nv = static_cast<std::uint32_t>(outer.size());
+  PointCloud inner;
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    Eigen::Vector3d n = vn[v].norm() > 0 ? vn[v].normalized() : Eigen::Vector3d::UnitZ();
+    if (n.dot(outer.positions[v].cast<double>() - c) < 0) n = -n;
+    inner.positions.push_back((outer.positions[v].cast<double>() - kWall * n).cast<float>());
+  }
+  // The inner skin from 30 mm above the lowest rim point up: the ragged TSDF rim's vertex normals
+  // would otherwise push the inner skin out below the outer one (no real shell does that; a real
+  // one's rim face closes the wall there).
+  const float z_cut = big.min.z() + 30.0f;
+  for (const Triangle& f : outer.faces)
+    if (inner.positions[f[0]].z() >= z_cut && inner.positions[f[1]].z() >= z_cut && inner.positions[f[2]].z() >= z_cut)
+      inner.faces.push_back({f[0], f[2], f[1]});
+  PointCloud solid = outer;
+  solid.positions.insert(solid.positions.end(), inner.positions.begin(), inner.positions.end());
+  for (const Triangle& f : inner.faces) solid.faces.push_back({f[0] + nv, f[1] + nv, f[2] + nv});
+  MeshSampleParams sp;
+  sp.points = 240000;
+  const PointCloud scan = sample_mesh(solid, sp);
+  const JobConfig job;
+  const PreprocessResult pre = preprocess(scan, job.preprocess);
+  const OuterSkinResult r = extract_outer_skin(pre.cloud, job.outer_skin, job.align);
+  ASSERT_TRUE(r.applied);
+  ASSERT_TRUE(r.second_sheet);
+  // (The inner skin is offset along vertex normals of a 2.8 cm lattice: the gap is 10 mm where the
+  // mesh is smooth, less where its normals tilt between lattice rows.)
+  EXPECT_NEAR(r.wall_mm, kWall, 2.0);
+  // Which skin each point is on: the nearer of the two, densely sampled (~1 mm apart).
+  MeshSampleParams dp;
+  dp.density_per_mm2 = 1.0;
+  PointCloud so = sample_mesh(outer, dp), si = sample_mesh(inner, dp);
+  so.normals.clear(), si.normals.clear();
+  const NeighbourIndex io(so), ii(si);
+  auto on_inner = [&](const Eigen::Vector3f& p) {
+    const Eigen::Vector3d q = p.cast<double>();
+    return ii.knn(q, 1).front().dist2 < io.knn(q, 1).front().dist2;
+  };
+  std::size_t n_out = 0, n_in = 0, kept_out = 0, kept_in = 0;
+  for (const auto& p : pre.cloud.positions) (on_inner(p) ? n_in : n_out)++;
+  for (const auto& p : r.cloud.positions) (on_inner(p) ? kept_in : kept_out)++;
+  RecordProperty("kept", fmt::format("outer {}/{}, inner {}/{}, wall {:.2f} mm", kept_out, n_out, kept_in, n_in, r.wall_mm));
+  // (Measured: outer 83562 of 84090 kept, inner 120 of 79152, wall 10.32 mm.)
+  EXPECT_LE(kept_in, n_in / 100);
+  EXPECT_GE(kept_out, 0.98 * static_cast<double>(n_out));
 }
 
 }  // namespace
