@@ -24,7 +24,7 @@ constexpr double kValley = 0.05;             ///< the first peak ends where it f
 constexpr double kSecondPeak = 0.10;         ///< a second sheet's peak: at least this share of the first's
 constexpr double kFirstPeakSearchMm = 5.0;   ///< the outer sheet's peak is within this of the envelope
 constexpr double kMinCutMm = 2.0;
-constexpr std::size_t kFirstAxisPoints = 20000;
+constexpr std::size_t kFirstAxisPoints = 12000;
 
 constexpr double kBaseBinMm = 2.0;           ///< height bins of the base search
 constexpr int kBaseRun = 10;                 ///< consecutive wall-like bins that make the part's base

@@ -4,7 +4,7 @@
 // skin, inner skin and rim), keep the surface the laser sees from outside.
 //
 // It lives in align/ because it needs an axis: a first surface-of-revolution fit (align() with a
-// relaxed revolution limit, so that two sheets a wall apart still fit, on <= 20 k strided points).
+// relaxed revolution limit, so that two sheets a wall apart still fit, on <= 12 k strided points).
 // The base plane is found from the heights, not from the fit's lowest points (which a stand would
 // be): the lower edge of the lowest 20 mm run of 2 mm height bins that look like the wall (points
 // in >= 80 % of the azimuth sectors the best bin fills, radii spread 10-90 % < max_wall_mm + 5 mm;
