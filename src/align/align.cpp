@@ -38,8 +38,9 @@ constexpr double kAmbiguousAxisRad = 0.1 * std::numbers::pi / 180.0;
 /// The surface is sphere-like (every axis through the centre fits) when a sphere fits its points
 /// with at most this RMS relative to the best surface of revolution.
 constexpr double kSphereLike = 1.25;
-/// A rim axis is taken only when its surface fit is this close to the best (relative trimmed RMS).
-constexpr double kRimRmsSlack = 0.10;
+/// A rim axis is taken only when its surface fit is this close to the best (relative trimmed RMS;
+/// 0.10 rejected the rim of the double-walled wok at 1.3 m, 19.7 % above a 54 deg tilted axis).
+constexpr double kRimRmsSlack = 0.25;
 /// Two rim circles whose normals are closer than this (and centres within 0.1 radius) are one.
 constexpr double kRepeatRad = 10.0 * std::numbers::pi / 180.0;
 /// Rim circles searched, and the least arc of a circle its boundary points must cover.

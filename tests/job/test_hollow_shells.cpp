@@ -388,6 +388,27 @@ TEST(RealWok, DoubleWalledAndScaledKeepsItsOuterSkin) {
   // (Measured: 99.3 % of the outer points kept, 0.15-0.2 % of the inner ones, wall 10.3 mm.)
   EXPECT_LE(kept_in, n_in / 100);
   EXPECT_GE(kept_out, 0.98 * static_cast<double>(n_out));
+
+  // The whole job: the axis is the wok's (+z in its file, within the 2 deg test_align allows for how
+  // level it stood), and the laser-on focal points lie on the outer skin, not the inner one. (Not
+  // within the depth of focus everywhere: the single-sheet wok at this scale is 2-3 mm from a
+  // surface of revolution, and its ragged rim bends the model, DEVELOPERS.md known problems.)
+  const JobResult jr = run_pipeline(scan, job, "wok x2.8, double walled");
+  EXPECT_TRUE(jr.outer_skin.applied);
+  EXPECT_GT(jr.frame.axis_scan.z(), std::cos(2 * kPi / 180)) << jr.frame.axis_scan.transpose();
+  std::size_t on = 0, nearer_inner = 0;
+  const Eigen::Isometry3d part_to_scan = jr.frame.scan_to_part.inverse();
+  for (const Target& t : jr.plan.path.targets) {
+    if (t.kind != TargetKind::clean || !t.laser) continue;
+    ++on;
+    const Eigen::Vector3d q = part_to_scan * t.focus;
+    nearer_inner += ii.knn(q, 1).front().dist2 < io.knn(q, 1).front().dist2;
+  }
+  RecordProperty("plan", fmt::format("{} laser-on, {} nearer the inner skin, coverage {:.4f} of the measured, {:.4f} of the part",
+                                     on, nearer_inner, jr.coverage.coverage_fraction, jr.coverage.part_coverage_fraction));
+  EXPECT_GT(on, 1000u);
+  EXPECT_LE(nearer_inner, on / 100);
+  EXPECT_GT(jr.coverage.part_coverage_fraction, 0.9);
 }
 
 }  // namespace

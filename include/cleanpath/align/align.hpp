@@ -23,7 +23,9 @@
 //    them by RANSAC, and for each circle (covering >= 60 deg of arc) a revolution fit with the
 //    circle's points, then the lower envelope of the points along its arc, as the rim (the axis
 //    perpendicular to the rim plane; apex on the side of the rim plane where the surface is). A
-//    candidate must fit the surface within 10 % of the best RMS and have its wide end at the base.
+//    candidate must fit the surface within 25 % of the best RMS and have its wide end at the base
+//    (a real dome 2-3 mm off a surface of revolution, the wok scaled to 1.3 m, fits a 54 deg tilted
+//    axis 20 % better than its rim axis: 10 % rejected the rim).
 //    A scan from one side has two planar circles on a sphere, the rim and the visibility edge (a
 //    scanner at any distance, incidence < 90 deg, sees a cap smaller than a hemisphere about the
 //    view): the rim is the circle nearest a great circle (its plane nearest the fitted sphere's
