@@ -220,6 +220,12 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                  {"plan_failures", r.safety.plan_failures},
                  {"min_coverage", job.safety.min_coverage}};
   j["uncovered"] = patches;
+  {
+    const OuterSkinResult& o = r.outer_skin;
+    j["outer_skin"] = {{"applied", o.applied},         {"second_sheet", o.second_sheet},       {"points_in", o.points_in},
+                       {"removed_inside", o.removed_inside}, {"removed_below", o.removed_below},
+                       {"removed_area_m2", o.removed_area_m2}, {"wall_mm", o.wall_mm},         {"cut_mm", o.cut_mm}};
+  }
   j["touch_up"] = {{"enabled", r.touch_up_enabled}, {"min_mm2", r.touch_up_min_mm2}, {"patches", r.touch_up.spots},
                    {"arcs", r.touch_up.arcs}, {"targets", r.touch_up.targets}, {"clean_length_mm", r.touch_up.clean_length_mm}};
   j["verdict"] = verdict_name(job_verdict(r, o.force));

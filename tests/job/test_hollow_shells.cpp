@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cleanpath/cloud/io.hpp"
 #include "cleanpath/cloud/synth.hpp"
@@ -285,6 +286,11 @@ TEST(HollowCadMesh, AClosedSolidPlansItsOuterSkin) {
   EXPECT_EQ(cli.exit_code, 0) << cli.err;
   EXPECT_NE(cli.err.find("outer skin:"), std::string::npos) << cli.err;
   EXPECT_NE(cli.out.find("outer_skin"), std::string::npos) << cli.out;
+  // plan.json says what was removed: the inner skin and rim, and the wall the mesh was made with.
+  const auto j = nlohmann::json::parse(test::read_bytes(dir / "out/plan.json"));
+  EXPECT_TRUE(j["outer_skin"]["applied"].get<bool>());
+  EXPECT_GT(j["outer_skin"]["removed_inside"].get<std::size_t>(), 0u);
+  EXPECT_NEAR(j["outer_skin"]["wall_mm"].get<double>(), 10.0, 1.0);
 }
 
 // The real wok (a TSDF mesh of a dome, one sheet, metres): its outer surface is planned, the head
