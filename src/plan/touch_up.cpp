@@ -20,22 +20,9 @@ double radius_at_arc(const Profile& m, double s) {
   if (m.s.empty()) return 0;
   if (s <= m.s.front()) return m.r.front();
   if (s >= m.s.back()) return m.r.back();
-  const auto it = std::upper_bound(m.s.begin(), m.s.end(), s);
-  const std::size_t i = static_cast<std::size_t>(it - m.s.begin());
+  const std::size_t i = static_cast<std::size_t>(std::upper_bound(m.s.begin(), m.s.end(), s) - m.s.begin());
   const double ds = m.s[i] - m.s[i - 1];
-  const double f = ds > 0 ? (s - m.s[i - 1]) / ds : 0.0;
-  return m.r[i - 1] + f * (m.r[i] - m.r[i - 1]);
-}
-
-double z_at_arc(const Profile& m, double s) {
-  if (m.s.empty()) return 0;
-  if (s <= m.s.front()) return m.z.front();
-  if (s >= m.s.back()) return m.z.back();
-  const auto it = std::upper_bound(m.s.begin(), m.s.end(), s);
-  const std::size_t i = static_cast<std::size_t>(it - m.s.begin());
-  const double ds = m.s[i] - m.s[i - 1];
-  const double f = ds > 0 ? (s - m.s[i - 1]) / ds : 0.0;
-  return m.z[i - 1] + f * (m.z[i] - m.z[i - 1]);
+  return m.r[i - 1] + (ds > 0 ? (s - m.s[i - 1]) / ds : 0.0) * (m.r[i] - m.r[i - 1]);
 }
 
 struct Arc {
@@ -50,7 +37,7 @@ struct Pose {
 
 /// The model's surface point and normal at azimuth a on the ring at meridian arc s.
 Pose surface_at(const SurfaceModel& model, const Profile& m, double s, double a) {
-  const double r = radius_at_arc(m, s), z = z_at_arc(m, s);
+  const double r = radius_at_arc(m, s), z = m.z_at_arc(s);
   const SurfaceModel::Projection pr = model.project(Eigen::Vector3d(r * std::cos(a), r * std::sin(a), z));
   return {pr.point, pr.normal};
 }

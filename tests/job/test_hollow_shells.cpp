@@ -52,6 +52,17 @@ OuterCheck check_outer(const RadomeShape& shape, const Eigen::Isometry3d& shape_
   return c;
 }
 
+/// Issue 17's bar: every laser-on focal point within the depth of focus of the outer true surface,
+/// no head inside the part, >= 99 % of the outer skin covered.
+void expect_on_the_outer_skin(const OuterCheck& c) {
+  EXPECT_GT(c.on, 100u);
+  EXPECT_EQ(c.off_surface, 0u) << c.off_surface << " of " << c.on << " laser-on focal points off the outer skin (worst "
+                               << c.worst_mm << " mm)";
+  EXPECT_EQ(c.head_inside, 0u);
+  EXPECT_GE(c.cov.coverage, 0.99);
+  EXPECT_GE(c.cov.part_coverage, 0.99);
+}
+
 struct HollowCase {
   const char* name;
   RadomeShapeKind kind;
@@ -85,12 +96,7 @@ TEST_P(HollowApexDown, PlansTheOuterSkinInFocusAndCoversIt) {
   RecordProperty("true_coverage", std::to_string(c.cov.coverage));
   RecordProperty("true_part_coverage", std::to_string(c.cov.part_coverage));
   RecordProperty("worst_focus_mm", std::to_string(c.worst_mm));
-  EXPECT_GT(c.on, 100u);
-  EXPECT_EQ(c.off_surface, 0u) << c.off_surface << " of " << c.on << " laser-on focal points off the outer skin (worst "
-                               << c.worst_mm << " mm)";
-  EXPECT_EQ(c.head_inside, 0u);
-  EXPECT_GE(c.cov.coverage, 0.99);
-  EXPECT_GE(c.cov.part_coverage, 0.99);
+  expect_on_the_outer_skin(c);
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, HollowApexDown,
@@ -274,12 +280,7 @@ TEST(HollowCadMesh, AClosedSolidPlansItsOuterSkin) {
   const OuterCheck c = check_outer(shape, shape_to_part, r, job);
   RecordProperty("true_coverage", std::to_string(c.cov.coverage));
   RecordProperty("worst_focus_mm", std::to_string(c.worst_mm));
-  EXPECT_GT(c.on, 100u);
-  EXPECT_EQ(c.off_surface, 0u) << c.off_surface << " of " << c.on << " laser-on focal points off the outer skin (worst "
-                               << c.worst_mm << " mm)";
-  EXPECT_EQ(c.head_inside, 0u);
-  EXPECT_GE(c.cov.coverage, 0.99);
-  EXPECT_GE(c.cov.part_coverage, 0.99);
+  expect_on_the_outer_skin(c);
 
   // Through the CLI as a user runs it: exit 0 (gate passed), the outer skin reported.
   const auto cli = test::run_cli({"plan", stl.string(), "-o", (dir / "out").string(), "--sample-points", "300000"});
