@@ -10,6 +10,7 @@
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/plan/bspline.hpp"
+#include "plan/pose.hpp"
 #include "plan/require.hpp"
 
 namespace cleanpath {
@@ -19,31 +20,10 @@ constexpr double kTwoPi = 2 * std::numbers::pi;
 /// Largest turn of the surface normal between consecutive stations (plan.hpp, "Stations").
 constexpr double kMaxStationTurn = 4.0 * std::numbers::pi / 180;
 
+using plan_detail::lifted;
 using plan_detail::require;
-
-/// Angle a mapped into [base, base + 2 pi).
-double wrap_from(double a, double base) {
-  double d = std::fmod(a - base, kTwoPi);
-  if (d < 0) d += kTwoPi;
-  return base + d;
-}
-
-/// The tool frame (module comment): z = -n, x = travel perpendicular to z, sign kept from prev_x.
-Eigen::Matrix3d tool_frame(const Eigen::Vector3d& n, const Eigen::Vector3d& travel, const Eigen::Vector3d* prev_x) {
-  const Eigen::Vector3d z = -n.normalized();
-  Eigen::Vector3d x = travel - travel.dot(z) * z;
-  if (x.norm() < 1e-9 * std::max(1.0, travel.norm())) {
-    x = prev_x ? Eigen::Vector3d(*prev_x - prev_x->dot(z) * z) : z.unitOrthogonal();
-    if (x.norm() < 1e-9) x = z.unitOrthogonal();
-  }
-  x.normalize();
-  if (prev_x && x.dot(*prev_x) < 0) x = -x;
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = z.cross(x);
-  r.col(2) = z;
-  return r;
-}
+using plan_detail::tool_frame;
+using plan_detail::wrap_from;
 
 /// The direction of travel that orients the galvo line at a ring's station: the azimuthal direction
 /// at the surface point u (signed along the curve's derivative), so that the line lies along the
@@ -584,31 +564,15 @@ Plan plan_from_points(std::vector<CleaningPoint> points, const PointCloud& part_
       if (params.pattern == Pattern::serpentine) reversed = !reversed;
     }
     if (plan.path.targets.size() > region_first) {
-      const Target& l = plan.path.targets.back();
-      Target r = l;
-      r.position = l.position - params.approach_mm * l.tool_axis();
-      r.focus = l.focus - params.approach_mm * l.tool_axis();
-      r.kind = TargetKind::retract;
-      r.slice = -1;
-      r.speed_mm_s = params.travel_speed_mm_s;
-      r.laser = false;
+      Target r = lifted(plan.path.targets.back(), params.approach_mm, TargetKind::retract, params.travel_speed_mm_s);
       r.fine = true;
-      r.dwell_s = 0;
       plan.path.targets.push_back(r);
     }
   }
 
   // Skip: no laser over surface the scan did not measure (plan.hpp, UnscannedPolicy).
-  if (params.model && params.unscanned == UnscannedPolicy::skip) {
-    for (Target& t : plan.path.targets) {
-      if (t.kind != TargetKind::clean || !(t.laser || t.dwell_s > 0)) continue;
-      const SurfaceModel::Projection mp = params.model->project(t.focus);
-      if (params.model->measured(mp)) continue;
-      t.laser = false;
-      t.dwell_s = 0;
-      ++plan.unscanned_off_targets;
-    }
-  }
+  if (params.model && params.unscanned == UnscannedPolicy::skip)
+    plan.unscanned_off_targets += plan_detail::laser_off_over_unscanned(plan.path, *params.model);
 
   update_metrics(plan);
   if (regions.size() > 1)

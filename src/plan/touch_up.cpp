@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "cleanpath/core/error.hpp"
+#include "plan/pose.hpp"
 
 namespace cleanpath {
 namespace {
@@ -42,18 +43,6 @@ Pose surface_at(const SurfaceModel& model, const Profile& m, double s, double a)
   return {pr.point, pr.normal};
 }
 
-/// Tool frame at a ring station (plan/path.hpp): z = -n, x along +azimuth (times sign), y = z x x.
-Eigen::Matrix3d ring_frame(const Eigen::Vector3d& n, double a, double sign) {
-  const Eigen::Vector3d z = -n.normalized();
-  Eigen::Vector3d x = Eigen::Vector3d(-std::sin(a), std::cos(a), 0.0);
-  x = (x - x.dot(z) * z).normalized() * sign;
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = z.cross(x);
-  r.col(2) = z;
-  return r;
-}
-
 Target make_target(const Eigen::Vector3d& q, const Eigen::Matrix3d& r, double focal_mm, TargetKind kind, int region) {
   Target t;
   t.position = q;
@@ -68,29 +57,17 @@ Target make_target(const Eigen::Vector3d& q, const Eigen::Matrix3d& r, double fo
   return t;
 }
 
-/// `t` moved back along its tool axis by d (the head away from the part), laser off.
-Target lifted(const Target& t, double d, TargetKind kind, double speed) {
-  Target l = t;
-  l.position = t.position - d * t.tool_axis();
-  l.focus = t.focus - d * t.tool_axis();
-  l.kind = kind;
-  l.laser = false;
-  l.dwell_s = 0;
+/// `t` lifted along its tool axis (plan_detail::lifted) as a target of the touch-up pass.
+Target lift(const Target& t, double d, TargetKind kind, double speed) {
+  Target l = plan_detail::lifted(t, d, kind, speed);
   l.fine = false;
-  l.slice = -1;
   l.layer = -1;
   l.touch_up = true;
-  l.speed_mm_s = speed;
   return l;
 }
 
-/// Azimuth of a point, in [b, b + 2 pi).
-double azimuth_from(const Eigen::Vector3d& p, double b) {
-  const double a = std::atan2(p.y(), p.x());
-  double d = std::fmod(a - b, kTwoPi);
-  if (d < 0) d += kTwoPi;
-  return b + d;
-}
+/// The azimuthal direction at azimuth a (the travel of a ring station, plan.cpp ring_travel).
+Eigen::Vector3d azimuthal(double a) { return Eigen::Vector3d(-std::sin(a), std::cos(a), 0.0); }
 
 }  // namespace
 
@@ -178,15 +155,13 @@ TouchUpResult add_touch_up(Plan& plan, const std::vector<TouchUpSpot>& spots, co
         for (int i = 0; i <= n; ++i) az.push_back(arc->a0 + (arc->a1 - arc->a0) * i / n);
       }
       // x along +azimuth, its sign kept from the previous target (no 180 deg roll where none is needed).
-      const Pose p0 = surface_at(model, meridian, arc->s, az.front());
-      const double sign =
-          cur.orientation.toRotationMatrix().col(0).dot(Eigen::Vector3d(-std::sin(az.front()), std::cos(az.front()), 0)) < 0
-              ? -1.0
-              : 1.0;
       std::vector<Target> stations;
+      Eigen::Vector3d px = cur.orientation.toRotationMatrix().col(0);
       for (std::size_t i = 0; i < az.size(); ++i) {
-        const Pose p = i == 0 ? p0 : surface_at(model, meridian, arc->s, az[i]);
-        Target t = make_target(p.u + pp.focal_mm * p.n, ring_frame(p.n, az[i], sign), pp.focal_mm, TargetKind::clean, g);
+        const Pose p = surface_at(model, meridian, arc->s, az[i]);
+        const Eigen::Matrix3d frame = plan_detail::tool_frame(p.n, azimuthal(az[i]), &px);
+        px = frame.col(0);
+        Target t = make_target(p.u + pp.focal_mm * p.n, frame, pp.focal_mm, TargetKind::clean, g);
         if (step) {
           t.speed_mm_s = travel;
           t.dwell_s = plan.rates.dwell_s;
@@ -199,12 +174,13 @@ TouchUpResult add_touch_up(Plan& plan, const std::vector<TouchUpSpot>& spots, co
         stations.push_back(t);
       }
       // Lift, transit at the approach standoff over the model, approach.
-      const Target up = lifted(cur, pp.approach_mm, TargetKind::retract, travel);
+      const Target up = lift(cur, pp.approach_mm, TargetKind::retract, travel);
       block.push_back(up);
-      const Target down = lifted(stations.front(), pp.approach_mm, TargetKind::approach, travel);
+      const Target down = lift(stations.front(), pp.approach_mm, TargetKind::approach, travel);
       {
         const double b = region_begin;
-        double th0 = azimuth_from(cur.focus, b), th1 = azimuth_from(stations.front().focus, b);
+        double th0 = plan_detail::wrap_from(std::atan2(cur.focus.y(), cur.focus.x()), b);
+        double th1 = plan_detail::wrap_from(std::atan2(stations.front().focus.y(), stations.front().focus.x()), b);
         if (regions[static_cast<std::size_t>(g)].full()) th1 = th0 + std::remainder(th1 - th0, kTwoPi);
         const double s0 = meridian.arc_at(cur.focus.z()), s1 = arc->s;
         const double dist = (down.position - up.position).norm();
@@ -240,7 +216,7 @@ TouchUpResult add_touch_up(Plan& plan, const std::vector<TouchUpSpot>& spots, co
       ++res.arcs;
       cur = stations.back();
     }
-    Target rt = lifted(cur, pp.approach_mm, TargetKind::retract, travel);
+    Target rt = lift(cur, pp.approach_mm, TargetKind::retract, travel);
     rt.fine = true;
     block.push_back(rt);
     const std::size_t at = had_retract ? end - 1 : end;
@@ -249,15 +225,8 @@ TouchUpResult add_touch_up(Plan& plan, const std::vector<TouchUpSpot>& spots, co
   }
 
   // Skip: no laser over surface the scan did not measure, as for the rest of the plan.
-  if (pp.unscanned == UnscannedPolicy::skip) {
-    for (Target& t : ts) {
-      if (!t.touch_up || t.kind != TargetKind::clean || !(t.laser || t.dwell_s > 0)) continue;
-      if (model.measured(model.project(t.focus))) continue;
-      t.laser = false;
-      t.dwell_s = 0;
-      ++plan.unscanned_off_targets;
-    }
-  }
+  if (pp.unscanned == UnscannedPolicy::skip)
+    plan.unscanned_off_targets += plan_detail::laser_off_over_unscanned(plan.path, model, /*touch_up_only=*/true);
   for (std::size_t i = 0; i < ts.size(); ++i) {
     if (!ts[i].touch_up) continue;
     ++res.targets;
