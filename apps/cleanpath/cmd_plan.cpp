@@ -144,8 +144,12 @@ int stage_plan_outputs(const JobResult& r, const JobConfig& job, OutputSet& out,
     prog = build_program(*r.robot, r.robot_setup, tool_data(job), job.plan.travel_speed_mm_s,
                          program_header(r, job, timestamp, names));
     prog->zone_mm = job.output.zone_mm;
-    prog->turntable = job.robot.turntable;
     prog->laser_signal = job.output.laser_signal;
+    prog->laser_ready = job.output.laser_ready;
+    prog->laser_output = job.output.krl_laser_out;
+    prog->laser_ready_input = job.output.krl_laser_ready_in;
+    prog->ur_laser_output = job.output.urscript_laser_out;
+    prog->ur_laser_ready_input = job.output.urscript_laser_ready_in;
     if (verdict == Verdict::forced)
       prog->warning = fmt::format("WARNING: FORCED past a failed safety gate ({}); see plan.json", r.safety.summary());
     check_target_names(r, *prog);

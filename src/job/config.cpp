@@ -141,6 +141,13 @@ std::string axis_spec_to_string(const AlignParams& a) {
   }
   return "auto";
 }
+/// A controller identifier: a letter, then up to 31 letters, digits or _.
+bool is_name(const std::string& s) {
+  return !s.empty() && s.size() <= 32 && std::isalpha(static_cast<unsigned char>(s[0])) &&
+         std::all_of(s.begin(), s.end(), [](char ch) {
+           return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_';
+         });
+}
 std::string vec(const Eigen::Vector3d& v) { return fmt::format("[{}, {}, {}]", v.x(), v.y(), v.z()); }
 
 /// A voxel leaf: 0 (off) or [0.01, 100] mm.
@@ -358,6 +365,30 @@ const std::vector<KeyDef>& keys() {
          j.tool.tcp_mm = as_vec3(n, c, {-5000, 5000, "mm"});
        },
        [](const JobConfig& j) { return j.tool.tcp_mm ? vec(*j.tool.tcp_mm) : std::string("null"); }},
+      {"tool.tcp", "a measured 6-DOF TCP in the flange frame [x, y, z, qw, qx, qy, qz] (mm; the quaternion turns the flange frame "
+       "into the tool frame, whose z is the beam towards the focal point; normalised when read); overrides tool.tcp_mm and "
+       "tool.mount_tilt_deg; null: those two",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         if (n.IsNull()) {
+           j.tool.tcp.reset();
+           return;
+         }
+         if (!n.IsSequence() || n.size() != 7) c.bad("expected [x, y, z, qw, qx, qy, qz]");
+         std::array<double, 7> t{};
+         for (std::size_t i = 0; i < 3; ++i) t[i] = number(n[i], c, {-5000, 5000, "mm"});
+         for (std::size_t i = 3; i < 7; ++i) t[i] = number(n[i], c, {-1, 1});
+         const double norm = std::sqrt(t[3] * t[3] + t[4] * t[4] + t[5] * t[5] + t[6] * t[6]);
+         if (std::abs(norm - 1) > 1e-3)
+           c.bad(fmt::format("the quaternion [{}, {}, {}, {}] has norm {:.6f}, not 1 (give qw, qx, qy, qz of a rotation)", t[3],
+                             t[4], t[5], t[6], norm));
+         for (std::size_t i = 3; i < 7; ++i) t[i] /= norm;
+         j.tool.tcp = t;
+       },
+       [](const JobConfig& j) {
+         if (!j.tool.tcp) return std::string("null");
+         const auto& t = *j.tool.tcp;
+         return fmt::format("[{}, {}, {}, {}, {}, {}, {}]", t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
+       }},
       {"tool.mount_tilt_deg", "the laser head's beam axis turned from the flange z about the flange y (degrees); keeps the wrist out of its "
        "singularity on steep tool axes; (-90, 90) degrees",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
@@ -486,9 +517,69 @@ const std::vector<KeyDef>& keys() {
                             "rate (s; a manual turn by an operator ~120 s); [0, 86400] s",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.turn_time_s = number(n, c, {0, 86400, "s"}); },
        [](const JobConfig& j) { return num(j.robot.turn_time_s); }},
-      {"robot.turntable", "a turntable turns the part between regions (else the operator is asked to)",
+      {"robot.turntable", "a turntable (external axis, turntable.*) turns the part, driven by the programs (else the operator "
+       "is asked to turn it)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.turntable = as_bool(n, c); },
        [](const JobConfig& j) { return std::string(j.robot.turntable ? "true" : "false"); }},
+      {"robot.home_deg", "home position, joints J1..J6 (degrees, ABB convention): the programs start and end there and go there "
+       "before a manual turn and where the arm configuration changes; inside the robot's joint limits",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         if (!n.IsSequence() || n.size() != 6) c.bad("expected six joint angles [j1, j2, j3, j4, j5, j6] in degrees");
+         std::array<double, 6> h{};
+         for (std::size_t i = 0; i < 6; ++i) h[i] = number(n[i], c, {-360, 360, "degrees"});
+         j.robot.home_deg = h;
+       },
+       [](const JobConfig& j) {
+         const auto& h = j.robot.home_deg;
+         return fmt::format("[{}, {}, {}, {}, {}, {}]", h[0], h[1], h[2], h[3], h[4], h[5]);
+       }},
+      // ---- turntable (robot.turntable: true) ----
+      {"turntable.unit", "the turntable's mechanical unit (RAPID ActUnit, wobjdata ufmec; KRL drives it as E1)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         const std::string s = as_string(n, c);
+         if (!is_name(s)) c.bad(fmt::format("'{}' is not a unit name (a letter, then up to 15 letters, digits or _)", s));
+         if (s.size() > 16) c.bad(fmt::format("'{}' is longer than 16 characters", s));
+         j.turntable.unit = s;
+       },
+       [](const JobConfig& j) { return quoted(j.turntable.unit); }},
+      {"turntable.mode", "indexed: the table turns the part between regions (laser off); coordinated: it turns during each ring "
+       "while the arm holds its pose, one region, the work object moving with the table (RAPID and CSV; KRL and URScript "
+       "are not written)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         j.turntable.coordinated = as_enum<bool>(n, c, {{"indexed", false}, {"coordinated", true}});
+       },
+       [](const JobConfig& j) { return std::string(j.turntable.coordinated ? "coordinated" : "indexed"); }},
+      {"turntable.axis", "the table axis in the robot base [x, y, z, dx, dy, dz] (mm: a point on the axis, then its upward "
+       "direction); null: the fitted part axis through the calibration (the part centred on the table)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         if (n.IsNull()) {
+           j.turntable.axis.reset();
+           return;
+         }
+         if (!n.IsSequence() || n.size() != 6) c.bad("expected [x, y, z, dx, dy, dz]");
+         std::array<double, 6> a{};
+         for (std::size_t i = 0; i < 3; ++i) a[i] = number(n[i], c, {-1e5, 1e5, "mm"});
+         for (std::size_t i = 3; i < 6; ++i) a[i] = number(n[i], c, {-1e5, 1e5});
+         if (std::hypot(a[3], a[4], a[5]) < 1e-9) c.bad("the direction [dx, dy, dz] is zero");
+         j.turntable.axis = a;
+       },
+       [](const JobConfig& j) {
+         if (!j.turntable.axis) return std::string("null");
+         const auto& a = *j.turntable.axis;
+         return fmt::format("[{}, {}, {}, {}, {}, {}]", a[0], a[1], a[2], a[3], a[4], a[5]);
+       }},
+      {"turntable.limits_deg", "the table's angle limits [min, max] (degrees); each in [-36000, 36000], min < max, at least one turn "
+       "apart",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         if (!n.IsSequence() || n.size() != 2) c.bad("expected [min, max] in degrees");
+         const double lo = number(n[0], c, {-36000, 36000, "degrees"}), hi = number(n[1], c, {-36000, 36000, "degrees"});
+         if (hi - lo < 360) c.bad(fmt::format("[{}, {}] is less than one turn: every region angle must fit", lo, hi));
+         j.turntable.min_deg = lo, j.turntable.max_deg = hi;
+       },
+       [](const JobConfig& j) { return fmt::format("[{}, {}]", j.turntable.min_deg, j.turntable.max_deg); }},
+      {"turntable.speed_deg_s", "the table's speed (degrees/s): region changes, and the coordinated mode's largest rate; [1, 720]",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.turntable.speed_deg_s = number(n, c, {1, 720, "degrees/s"}); },
+       [](const JobConfig& j) { return num(j.turntable.speed_deg_s); }},
       // ---- safety gate (verify/validation.hpp) ----
       {"safety.min_coverage", "the coverage gate: the least share of the measured surface the plan must cover (on the surface model, "
        "with the footprint model of verify/coverage.hpp); below it the plan is refused (exit 3) with the uncovered patches listed; "
@@ -558,14 +649,34 @@ const std::vector<KeyDef>& keys() {
        "or _",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
          const std::string s = as_string(n, c);
-         const bool ok = !s.empty() && s.size() <= 32 && std::isalpha(static_cast<unsigned char>(s[0])) &&
-                         std::all_of(s.begin(), s.end(), [](char ch) {
-                           return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_';
-                         });
-         if (!ok) c.bad(fmt::format("'{}' is not a signal name (a letter, then up to 31 letters, digits or _)", s));
+         if (!is_name(s)) c.bad(fmt::format("'{}' is not a signal name (a letter, then up to 31 letters, digits or _)", s));
          j.output.laser_signal = s;
        },
        [](const JobConfig& j) { return quoted(j.output.laser_signal); }},
+      {"output.laser_ready", "controller digital input the RAPID program waits on (high) before the first laser-on, e.g. "
+       "diLaserReady; null: none",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         if (n.IsNull()) {
+           j.output.laser_ready.clear();
+           return;
+         }
+         const std::string s = as_string(n, c);
+         if (!is_name(s)) c.bad(fmt::format("'{}' is not a signal name (a letter, then up to 31 letters, digits or _)", s));
+         j.output.laser_ready = s;
+       },
+       [](const JobConfig& j) { return j.output.laser_ready.empty() ? std::string("null") : quoted(j.output.laser_ready); }},
+      {"output.krl_laser_out", "KRL: the $OUT[n] that switches the laser; [1, 4096]",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.krl_laser_out = integer(n, c, 1, 4096); },
+       [](const JobConfig& j) { return num(j.output.krl_laser_out); }},
+      {"output.krl_laser_ready_in", "KRL: the $IN[n] waited on before the first laser-on; [0, 4096], 0: none",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.krl_laser_ready_in = integer(n, c, 0, 4096); },
+       [](const JobConfig& j) { return num(j.output.krl_laser_ready_in); }},
+      {"output.urscript_laser_out", "URScript: the standard digital output that switches the laser; [0, 7]",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.urscript_laser_out = integer(n, c, 0, 7); },
+       [](const JobConfig& j) { return num(j.output.urscript_laser_out); }},
+      {"output.urscript_laser_ready_in", "URScript: the standard digital input waited on before the first laser-on; [-1, 7], -1: none",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.urscript_laser_ready_in = integer(n, c, -1, 7); },
+       [](const JobConfig& j) { return num(j.output.urscript_laser_ready_in); }},
   };
   return k;
 }

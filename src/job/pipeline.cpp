@@ -228,21 +228,18 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   }
 
   // Honest efficiency (issue 14): the area actually covered, over the cell's cycle: the robot's
-  // cycle plus, between regions, the move from one region's retract to the next one's approach (at
-  // travel speed, in the robot base frame) and the part's turn (robot.turn_time_s).
+  // cycle plus the moves outside the path (robot/regions.hpp cell_moves): from and to home, and
+  // between regions the joint moves and the part's turn (the turntable's, or robot.turn_time_s).
   {
     PlanMetrics& m = r.plan.metrics;
     m.covered_area_m2 = r.coverage.covered_area_m2;
-    m.region_change_s = 0;
+    m.region_change_s = m.home_move_s = 0;
     if (r.robot) {
-      const auto& ts = r.plan.path.targets;
-      for (std::size_t i = 1; i < ts.size(); ++i) {
-        if (ts[i].region == ts[i - 1].region) continue;
-        const double d = (r.robot->tcp_in_base(i).translation() - r.robot->tcp_in_base(i - 1).translation()).norm();
-        m.region_change_s += d / job.plan.travel_speed_mm_s + job.robot.turn_time_s;
-      }
+      const CellMoves cm = cell_moves(*r.robot, r.robot_setup, job.robot.turn_time_s);
+      m.region_change_s = cm.region_change_s;
+      m.home_move_s = cm.home_s;
     }
-    m.cell_cycle_time_s = m.cycle_time_s + m.region_change_s;
+    m.cell_cycle_time_s = m.cycle_time_s + m.region_change_s + m.home_move_s;
     m.efficiency_m2_per_h = m.cell_cycle_time_s > 0 ? m.covered_area_m2 / (m.cell_cycle_time_s / 3600) : 0.0;
     m.laser_on_rate_m2_per_h = m.clean_time_s > 0 ? m.covered_area_m2 / (m.clean_time_s / 3600) : 0.0;
     m.utilisation = m.cell_cycle_time_s > 0 ? m.clean_time_s / m.cell_cycle_time_s : 0.0;
@@ -335,15 +332,42 @@ RobotSetup robot_setup(const JobConfig& job, const Frame& frame) {
   s.reach.roll_range_deg = job.robot.roll_step_deg > 0 ? 180 : 0;
   s.regions = job.robot.regions;
   s.max_regions = job.robot.max_regions;
+  s.home_deg = job.robot.home_deg;
+  TurntableSetup& tt = s.turntable;
+  tt.enabled = job.robot.turntable;
+  tt.coordinated = job.turntable.coordinated;
+  tt.unit = job.turntable.unit;
+  tt.min_deg = job.turntable.min_deg, tt.max_deg = job.turntable.max_deg;
+  tt.speed_deg_s = job.turntable.speed_deg_s;
+  if (job.turntable.axis) {
+    // A frame on the given axis: z up the axis, x the part frame's x made perpendicular to it (any
+    // x would do: only rotations about z are used).
+    const auto& a = *job.turntable.axis;
+    const Eigen::Vector3d z = Eigen::Vector3d(a[3], a[4], a[5]).normalized();
+    Eigen::Vector3d x = s.part_to_robot.linear().col(0);
+    x -= x.dot(z) * z;
+    if (x.norm() < 1e-6) x = z.unitOrthogonal();
+    x.normalize();
+    Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+    f.linear().col(0) = x, f.linear().col(1) = z.cross(x), f.linear().col(2) = z;
+    f.translation() = Eigen::Vector3d(a[0], a[1], a[2]);
+    tt.base_to_table = f;
+  }
   return s;
 }
 
 ToolData tool_data(const JobConfig& job) {
   ToolData t;
-  t.tcp_orientation = Eigen::Quaterniond(Eigen::AngleAxisd(job.tool.mount_tilt_deg * 3.14159265358979323846 / 180,
-                                                           Eigen::Vector3d::UnitY()));
-  t.tcp_mm = job.tool.tcp_mm ? *job.tool.tcp_mm
-                             : Eigen::Vector3d(t.tcp_orientation * Eigen::Vector3d(0, 0, job.tool.head_length_mm + job.plan.focal_mm));
+  if (job.tool.tcp) {  // a measured 6-DOF TCP (tool.tcp)
+    const auto& v = *job.tool.tcp;
+    t.tcp_mm = Eigen::Vector3d(v[0], v[1], v[2]);
+    t.tcp_orientation = Eigen::Quaterniond(v[3], v[4], v[5], v[6]).normalized();
+  } else {
+    t.tcp_orientation = Eigen::Quaterniond(Eigen::AngleAxisd(job.tool.mount_tilt_deg * 3.14159265358979323846 / 180,
+                                                             Eigen::Vector3d::UnitY()));
+    t.tcp_mm = job.tool.tcp_mm ? *job.tool.tcp_mm
+                               : Eigen::Vector3d(t.tcp_orientation * Eigen::Vector3d(0, 0, job.tool.head_length_mm + job.plan.focal_mm));
+  }
   t.mass_kg = job.tool.mass_kg;
   t.cog_mm = Eigen::Vector3d(0, 0, 0.5 * job.tool.head_length_mm);
   return t;

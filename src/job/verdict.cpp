@@ -30,7 +30,13 @@ Verdict job_verdict(const JobResult& r, bool force) {
 
 std::vector<std::string> programs_written(const JobResult& r, const JobConfig& job, bool force) {
   if (!r.robot || job_verdict(r, force) == Verdict::refused) return {};
-  return job.output.formats;
+  if (!(job.robot.turntable && job.turntable.coordinated)) return job.output.formats;
+  // A coordinated turntable: KRL (no external-kinematics base set up) and URScript (no external
+  // axis) cannot run it (post/krl.hpp, urscript.hpp); the plan's notes say so.
+  std::vector<std::string> out;
+  for (const std::string& f : job.output.formats)
+    if (f != "krl" && f != "urscript") out.push_back(f);
+  return out;
 }
 
 std::vector<std::string> program_target_names(const JobResult& r) {
@@ -77,13 +83,16 @@ void check_target_names(const JobResult& r, const Program& p) {
 std::vector<TurnStep> turn_steps(const Program& p) {
   std::vector<TurnStep> out;
   for (const Routine& rt : p.routines) {
-    TurnStep s{rt.name, rt.turn_deg, p.turntable, {}};
-    if (std::abs(rt.turn_deg) <= 1e-9)
+    TurnStep s{rt.name, rt.turn_deg, p.turntable.present, {}};
+    if (p.turntable.present && p.turntable.coordinated)
+      s.instruction = fmt::format("Run {}: the turntable {} turns with each ring.", rt.name, p.turntable.unit);
+    else if (p.turntable.present)
+      s.instruction = fmt::format("Run {}: the turntable {} turns the part to {:.2f} deg.", rt.name, p.turntable.unit,
+                                  rt.turn_deg);
+    else if (p.routines.size() == 1)
       s.instruction = fmt::format("Run {} (no turn).", rt.name);
-    else if (p.turntable)
-      s.instruction = fmt::format("Index the turntable by {:.2f} deg about the part axis, then run {}.", rt.turn_deg, rt.name);
     else
-      s.instruction = fmt::format("Turn the part by {:.2f} deg about its axis, then run {}.", rt.turn_deg, rt.name);
+      s.instruction = fmt::format("Turn the part to {:.2f} deg (mark at 0 deg), then run {}.", rt.turn_deg, rt.name);
     out.push_back(std::move(s));
   }
   return out;

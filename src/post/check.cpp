@@ -96,12 +96,13 @@ std::string format_problem(const ProgramProblem& p) {
 
 std::string program_dialect(const std::filesystem::path& file) {
   const std::string ext = check_detail::lower(file.extension().string());
-  if (ext == ".mod" || ext == ".modx") return "rapid";
+  if (ext == ".mod" || ext == ".modx" || ext == ".sys") return "rapid";
+  if (ext == ".cfg") return "cfg";
   if (ext == ".src" || ext == ".dat") return "krl";
   if (ext == ".script") return "urscript";
   if (ext == ".csv") return "csv";
-  fail(file, "unknown program dialect: the extension must be .mod/.modx (RAPID), .src/.dat (KRL), "
-             ".script (URScript) or .csv");
+  fail(file, "unknown program dialect: the extension must be .mod/.modx/.sys (RAPID), .cfg (a RAPID SYS.cfg fragment), "
+             ".src/.dat (KRL), .script (URScript) or .csv");
 }
 
 std::vector<ProgramProblem> check_program(const std::vector<PostFile>& files, const CheckProgramParams& params) {
@@ -115,15 +116,17 @@ std::vector<ProgramProblem> check_program(const std::vector<PostFile>& files, co
   }
   for (Source& s : sources) index_lines(s);  // views into the text where it finally lives
   Problems out;
-  std::vector<const Source*> rapid, krl;
+  std::vector<const Source*> rapid, krl, cfg;
   for (std::size_t i = 0; i < sources.size(); ++i) {
     if (dialects[i] == "rapid") rapid.push_back(&sources[i]);
     if (dialects[i] == "krl") krl.push_back(&sources[i]);
+    if (dialects[i] == "cfg") cfg.push_back(&sources[i]);
     if (dialects[i] == "urscript") check_urscript(sources[i], params, out);
     if (dialects[i] == "csv") check_csv(sources[i], params, out);
   }
   if (!rapid.empty()) check_rapid(rapid, params, out);
   if (!krl.empty()) check_krl(krl, params, out);
+  for (const Source* c : cfg) check_cfg(*c, rapid, out);
   // File order as given, then line order (stable: same-line problems keep their order).
   std::map<std::string, std::size_t> order;
   for (std::size_t i = 0; i < files.size(); ++i) order.emplace(files[i].name, i);

@@ -40,5 +40,10 @@ void check_rapid(const std::vector<const Source*>& files, const CheckProgramPara
 void check_krl(const std::vector<const Source*>& files, const CheckProgramParams& p, Problems& out);
 void check_urscript(const Source& file, const CheckProgramParams& p, Problems& out);
 void check_csv(const Source& file, const CheckProgramParams& p, Problems& out);
+/// A SYS.cfg fragment: the SYS:CFG header, CAB_EXEC_HOOKS rows (-Routine, a known -Shelf, -Task)
+/// whose routine is a PROC without parameters of the RAPID files given with it, CAB_TASK_MODULES
+/// rows (-File, -ModName) whose module is one of them (both cross-checks only when RAPID files
+/// are given).
+void check_cfg(const Source& file, const std::vector<const Source*>& rapid, Problems& out);
 
 }  // namespace cleanpath::check_detail

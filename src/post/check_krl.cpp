@@ -65,7 +65,7 @@ const std::set<std::string> kMotions = {"lin", "ptp", "circ", "slin", "sptp", "s
 const std::set<std::string> kApprox = {"c_dis", "c_ptp", "c_vel", "c_ori", "c_spl"};
 const std::set<std::string> kBuiltins = {"bas", "msgnotify", "msgquit", "msgdialog", "halt", "brake", "wait",
                                          "continue", "exit", "return", "goto", "interrupt", "pulse"};
-const std::set<std::string> kSystemData = {"base_data", "tool_data", "load_data", "machine_def", "machine_tool_dat",
+const std::set<std::string> kSystemData = {"xhome", "base_data", "tool_data", "load_data", "machine_def", "machine_tool_dat",
                                            "machine_frame_dat", "true", "false"};
 
 struct Line {

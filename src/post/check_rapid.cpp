@@ -40,6 +40,8 @@ struct Symbol {
   std::string file;
   int line = 0;
   bool fine_zone = false;  // zonedata with finep TRUE
+  int eax = -1;            // robtarget / jointtarget: 1 eax_a set, 0 eax_a 9E9, -1 unknown
+  std::string ufmec;       // wobjdata: the unit moving it ("" none)
 };
 
 std::string lower_text(const Tok& t) { return lower(t.text); }
@@ -293,6 +295,10 @@ class AggregateCheck {
         for (double x : *c)
           if (x != std::floor(x)) problem("robconf values must be integers");
       nums(n.items[3], 6, "extax");
+    } else if (type == "jointtarget") {
+      if (!n.list || n.items.size() != 2) return problem("jointtarget must be [[rax_1,..,rax_6],[eax_a,..,eax_f]]");
+      nums(n.items[0], 6, "robax");
+      nums(n.items[1], 6, "extax");
     } else if (type == "tooldata") {
       if (!n.list || n.items.size() != 3) return problem("tooldata must be [robhold,tframe,tload]");
       boolean(n.items[0], "robhold");
@@ -304,6 +310,8 @@ class AggregateCheck {
       boolean(n.items[1], "ufprog");
       if (n.items[2].list || n.items[2].atom.size() != 1 || n.items[2].atom[0].kind != Tok::string)
         problem("ufmec must be a string");
+      else if (!n.items[2].atom[0].text.empty() && atom_bool(n.items[1]) && lower_text(n.items[1].atom[0]) == "true")
+        problem("ufmec names a unit but ufprog is TRUE: a work object moved by a unit needs ufprog FALSE");
       pose(n.items[3], "uframe");
       pose(n.items[4], "oframe");
     } else if (type == "speeddata") {
@@ -390,7 +398,7 @@ const std::set<std::string>& known_instructions() {
       "pulsedo", "setgo", "setao", "waittime", "tpwrite", "tpreadfk", "tpreadnum", "tperase", "stop", "exit",
       "break", "return", "confl", "confj", "singarea", "accset", "velset", "waitdi", "waitdo", "waituntil",
       "waitrob", "incr", "decr", "add", "clear", "errwrite", "stopmove", "startmove", "retry", "trynext", "raise",
-      "goto", "pathacclim", "worldacclim"};
+      "goto", "pathacclim", "worldacclim", "actunit", "deactunit"};
   return s;
 }
 
@@ -476,7 +484,15 @@ class RapidChecker {
     std::vector<std::vector<Statement>> all;
     for (const Source* s : files_) all.push_back(statements(*s, p_, out_));
     for (std::size_t f = 0; f < files_.size(); ++f) collect(*files_[f], all[f]);
+    // ActUnit anywhere in the task (the order of calls is not followed).
+    for (const auto& st : all)
+      for (const Statement& x : st)
+        if (!x.t.empty() && x.t[0].kind == Tok::ident && lower_text(x.t[0]) == "actunit") act_unit_ = true;
     for (std::size_t f = 0; f < files_.size(); ++f) check_file(*files_[f], all[f]);
+    if (!act_unit_missing_file_.empty())
+      out_.push_back({act_unit_missing_file_, act_unit_missing_,
+                      fmt::format("the program drives an external axis (eax_a set at {}) but never activates a "
+                                  "mechanical unit (ActUnit)", eax_set_at_)});
   }
 
  private:
@@ -498,7 +514,7 @@ class RapidChecker {
               problem(s, x.line, fmt::format("routine '{}' is already declared at {}:{}", x.t[ni].text,
                                              it->second.file, it->second.line));
             else
-              routines_[key] = {head, head, s.name, x.line};
+              routines_[key] = {head, head, s.name, x.line, false, -1, {}};
           }
           ++depth;
         }
@@ -514,12 +530,30 @@ class RapidChecker {
         problem(s, x.line, fmt::format("'{}' is already declared at {}:{}", d->name, it->second.file, it->second.line));
         continue;
       }
-      Symbol sym{d->type, d->storage, s.name, x.line, false};
+      Symbol sym{d->type, d->storage, s.name, x.line, false, -1, {}};
       if (d->type == "zonedata" && d->value) {
         std::size_t i = d->value;
         Node n;
         if (parse_aggregate(x.t, i, n) && n.items.size() == 7 && atom_bool(n.items[0]))
           sym.fine_zone = lower_text(n.items[0].atom[0]) == "true";
+      }
+      if ((d->type == "robtarget" || d->type == "jointtarget") && d->value) {
+        std::size_t i = d->value;
+        Node n;
+        const std::size_t ex = d->type == "robtarget" ? 3 : 1;
+        if (parse_aggregate(x.t, i, n) && n.list && n.items.size() == ex + 1 && n.items[ex].list &&
+            !n.items[ex].items.empty()) {
+          const auto v = atom_number(n.items[ex].items[0]);
+          if (v) sym.eax = *v >= 8.9e9 ? 0 : 1;
+          if (sym.eax == 1) eax_set_at_ = eax_set_at_.empty() ? fmt::format("{}:{}", s.name, x.line) : eax_set_at_;
+        }
+      }
+      if (d->type == "wobjdata" && d->value) {
+        std::size_t i = d->value;
+        Node n;
+        if (parse_aggregate(x.t, i, n) && n.list && n.items.size() == 5 && !n.items[2].list &&
+            n.items[2].atom.size() == 1 && n.items[2].atom[0].kind == Tok::string)
+          sym.ufmec = n.items[2].atom[0].text;
       }
       globals_[key] = sym;
     }
@@ -551,7 +585,7 @@ class RapidChecker {
     if (local) {
       const std::string key = lower(d.name);
       if (locals_.count(key)) problem(s, x.line, fmt::format("'{}' is declared twice in this routine", d.name));
-      locals_[key] = {d.type, d.storage, s.name, x.line, false};
+      locals_[key] = {d.type, d.storage, s.name, x.line, false, -1, {}};
     }
     if (d.storage == "const" && !d.value)
       problem(s, x.line, fmt::format("CONST '{}' has no value", d.name));
@@ -667,6 +701,26 @@ class RapidChecker {
       for (std::size_t k = 0; k < std::min(a.pos.size(), spec.types.size()); ++k)
         check_arg(s, x.line, t[0].text, k, spec.types[k], a.pos[k], spec, &fine);
       if (const auto w = a.sw.find("wobj"); w != a.sw.end()) check_ref(s, x.line, t[0].text, w->second, "wobjdata");
+      // External axes: once any target sets eax_a the axis is driven, and every target moved to
+      // must give its position; a work object moved by a unit needs it on every target.
+      for (std::size_t k = 0; k < std::min(a.pos.size(), spec.types.size()); ++k) {
+        const auto& e = a.pos[k];
+        if ((spec.types[k] != "robtarget" && spec.types[k] != "jointtarget") || e.size() != 1 || e[0].kind != Tok::ident)
+          continue;
+        const Symbol* sym = lookup(e[0].text);
+        if (!sym || sym->eax != 0) continue;
+        std::string moved_by;
+        if (const auto w = a.sw.find("wobj"); w != a.sw.end() && w->second.size() == 1)
+          if (const Symbol* wo = lookup(w->second[0].text); wo && !wo->ufmec.empty()) moved_by = wo->ufmec;
+        if (!moved_by.empty())
+          problem(s, x.line, fmt::format("{}: '{}' has no external axis position (eax_a 9E9) but the work object is "
+                                         "moved by unit {}", t[0].text, e[0].text, moved_by));
+        else if (!eax_set_at_.empty())
+          problem(s, x.line, fmt::format("{}: '{}' has no external axis position (eax_a 9E9) but the program drives "
+                                         "one (eax_a set at {})", t[0].text, e[0].text, eax_set_at_));
+      }
+      if (!eax_set_at_.empty() && !act_unit_ && act_unit_missing_file_.empty())
+        act_unit_missing_file_ = s.name, act_unit_missing_ = x.line;  // the first motion
       for (int k = 2; k <= 8; ++k)
         if (const auto w = a.sw.find(fmt::format("t{}", k)); w != a.sw.end())
           check_ref(s, x.line, t[0].text, w->second, "triggdata");
@@ -702,6 +756,17 @@ class RapidChecker {
       if (a.pos.size() != 1) return problem(s, x.line, "WaitTime takes 1 argument (Time)");
       if (const auto d = number_arg(a.pos[0]); d && !(*d >= 0)) problem(s, x.line, "WaitTime must be >= 0");
       if (a.sw.count("inpos")) last_fine_ = true;  // the robot stands still after it
+      return;
+    }
+    if (name == "actunit" || name == "deactunit") {
+      if (a.pos.size() != 1 || a.pos[0].size() != 1 || a.pos[0][0].kind != Tok::ident)
+        problem(s, x.line, fmt::format("{} takes 1 argument (MechUnit)", t[0].text));
+      if (name == "actunit") act_unit_ = true;
+      return;
+    }
+    if (name == "waitdi" || name == "waitdo") {
+      if (a.pos.size() != 2) problem(s, x.line, fmt::format("{} takes 2 arguments (Signal, Value), found {}", t[0].text, a.pos.size()));
+      last_fine_ = true;  // waits in the program, the robot stands
       return;
     }
     if (name == "waitrob") {
@@ -858,6 +923,10 @@ class RapidChecker {
   std::map<std::string, Symbol> globals_, routines_, locals_;
   int last_motion_ = 0;
   bool last_fine_ = true;
+  std::string eax_set_at_;  // where a target first sets eax_a ("" none)
+  bool act_unit_ = false;
+  int act_unit_missing_ = 0;
+  std::string act_unit_missing_file_;
 };
 
 }  // namespace

@@ -76,6 +76,17 @@ void validate(const Program& p, const std::string& dialect, std::size_t max_iden
   if (!std::isfinite(p.travel_speed_mm_s) || p.travel_speed_mm_s <= 0)
     bad(fmt::format("travel_speed_mm_s {} is not > 0", p.travel_speed_mm_s));
   if (p.laser_output < 1) bad(fmt::format("laser_output {} is not >= 1", p.laser_output));
+  if (p.ur_laser_output < 0 || p.ur_laser_output > 7) bad(fmt::format("ur_laser_output {} is not in [0, 7]", p.ur_laser_output));
+  if (p.ur_laser_ready_input < -1 || p.ur_laser_ready_input > 7)
+    bad(fmt::format("ur_laser_ready_input {} is not in [-1, 7]", p.ur_laser_ready_input));
+  if (p.laser_ready_input < 0) bad(fmt::format("laser_ready_input {} is not >= 0", p.laser_ready_input));
+  if (!p.laser_ready.empty()) ident(p.laser_ready, "laser-ready signal");
+  if (p.turntable.present) {
+    ident(p.turntable.unit, "turntable unit");
+    if (!p.turntable.base_to_table.matrix().allFinite()) bad("the turntable frame is not finite");
+  }
+  for (double h : p.home_deg)
+    if (!std::isfinite(h)) bad("home_deg has a non-finite joint");
   for (std::size_t r = 0; r < p.routines.size(); ++r) {
     const Routine& rt = p.routines[r];
     ident(rt.name, "routine name");
@@ -96,6 +107,7 @@ void validate(const Program& p, const std::string& dialect, std::size_t max_iden
         bad(fmt::format("{}: orientation is not a finite non-zero quaternion", where()));
       if (!std::isfinite(t.speed_mm_s) || t.speed_mm_s <= 0)
         bad(fmt::format("{}: speed {} mm/s is not > 0", where(), t.speed_mm_s));
+      if (!std::isfinite(t.table_deg)) bad(fmt::format("{}: table angle is not finite", where()));
       if (!std::isfinite(t.dwell_s) || t.dwell_s < 0)
         bad(fmt::format("{}: dwell {} s is not >= 0", where(), t.dwell_s));
     }

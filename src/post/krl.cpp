@@ -23,6 +23,12 @@ std::string frame_text(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
                      fixed(p.z(), kPos), fixed(abc.x(), kAng), fixed(abc.y(), kAng), fixed(abc.z(), kAng));
 }
 
+std::string e6pos_text(const Program& p, const ProgramTarget& t) {
+  std::string f = frame_text(t.position, t.orientation);
+  if (p.turntable.present) f.insert(f.size() - 1, fmt::format(",E1 {}", fixed(t.table_deg, kAng - 3)));
+  return f;
+}
+
 std::string join(const std::vector<std::string>& lines) {
   std::string s;
   for (const auto& l : lines) {
@@ -53,38 +59,61 @@ Eigen::Vector3d krl_abc_deg(const Eigen::Quaterniond& q) {
 
 std::vector<PostFile> write_krl(const Program& p) {
   post_detail::validate(p, "krl", kIdent);
+  if (p.turntable.coordinated)
+    fail("post krl: a coordinated turntable needs the controller's external kinematics (EK, MACHINE_DEF) for the "
+         "table; not written (turntable.mode indexed writes KRL)");
   const std::string out = fmt::format("$OUT[{}]", p.laser_output);
   std::vector<std::string> dat{"&ACCESS RVP", "&REL 1", fmt::format("DEFDAT {}", p.name)};
   std::vector<std::string> src{"&ACCESS RVP", "&REL 1", fmt::format("DEF {}( )", p.name)};
   if (!p.warning.empty()) dat.push_back("  ; " + post_detail::to_ascii(p.warning));
   for (const std::string& h : post_detail::header_lines(p, true)) src.push_back("  ; " + h);
   if (!p.robot_model.empty()) src.push_back("  ; robot: " + p.robot_model);
-  src.push_back("  ; $WORLD is taken to be the robot base; BASE_DATA[1] is the work object, TOOL_DATA[1] the laser.");
+  src.push_back("  ; $WORLD is taken to be the robot base; BASE_DATA[k] is the work object of routine k, TOOL_DATA[1] the laser.");
+  src.push_back(fmt::format("  ; Laser off on every stop: add to the USER PLC loop of sps.sub: IF ($PRO_STATE1<>#P_ACTIVE) OR "
+                            "$STOPMESS THEN {}=FALSE ENDIF", out));
+  if (p.turntable.present)
+    src.push_back(fmt::format("  ; Turntable {}: external axis E1 (deg), its axis at {} in the robot base (z up the axis).",
+                              p.turntable.unit, frame_text(p.turntable.base_to_table.translation(),
+                                                           Eigen::Quaterniond(p.turntable.base_to_table.rotation()))));
   src.push_back("  BAS(#INITMOV,0)");
-  src.push_back(fmt::format("  BASE_DATA[1]={}", frame_text(p.base_to_wobj.translation(),
-                                                            Eigen::Quaterniond(p.base_to_wobj.rotation()))));
+  // The work object of each routine: fixed without a turntable; the part at the routine's table
+  // angle with one (the targets are in the part frame, the table holds that angle all routine).
+  std::vector<Eigen::Isometry3d> bases;
+  for (const Routine& r : p.routines) {
+    if (!p.turntable.present) {
+      bases.push_back(p.base_to_wobj);
+      continue;
+    }
+    const Eigen::Isometry3d& b = p.turntable.base_to_table;
+    const double a = r.targets.front().table_deg * 3.14159265358979323846 / 180;
+    bases.push_back(b * Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * b.inverse() * p.base_to_wobj);
+  }
+  for (std::size_t k = 0; k < bases.size(); ++k) {
+    if (!p.turntable.present && k > 0) break;
+    src.push_back(fmt::format("  BASE_DATA[{}]={}", k + 1, frame_text(bases[k].translation(), Eigen::Quaterniond(bases[k].rotation()))));
+  }
   src.push_back(fmt::format("  TOOL_DATA[1]={}", frame_text(p.tool.tcp_mm, p.tool.tcp_orientation)));
   src.push_back(fmt::format("  LOAD_DATA[1]={{M {},CM {{X {},Y {},Z {},A 0,B 0,C 0}},J {{X 0,Y 0,Z 0}}}}",
                             fixed(p.tool.mass_kg, 3), fixed(p.tool.cog_mm.x(), 3), fixed(p.tool.cog_mm.y(), 3),
                             fixed(p.tool.cog_mm.z(), 3)));
-  src.push_back("  $BASE=BASE_DATA[1]");
   src.push_back("  $TOOL=TOOL_DATA[1]");
   src.push_back("  $LOAD=LOAD_DATA[1]");
   src.push_back(fmt::format("  $APO.CDIS={}", fixed(p.zone_mm, 3)));
   src.push_back(fmt::format("  {}=FALSE", out));
-  for (const Routine& r : p.routines) {
-    if (std::abs(r.turn_deg) > 1e-9) {
+  if (p.laser_ready_input > 0) src.push_back(fmt::format("  WAIT FOR $IN[{}]", p.laser_ready_input));
+  const bool prompts = !p.turntable.present && p.routines.size() > 1;
+  for (std::size_t k = 0; k < p.routines.size(); ++k) {
+    const Routine& r = p.routines[k];
+    if (k == 0 || r.home_before) src.push_back("  PTP XHOME");
+    if (prompts) {
       src.push_back("  WAIT SEC 0");
-      if (p.turntable)
-        src.push_back(fmt::format("  ; index the turntable by {} deg about the part axis (this program does "
-                                  "not drive it), then press Start", fixed(r.turn_deg, 2)));
-      else
-        src.push_back(fmt::format("  ; turn the part by {} deg about its axis, then press Start",
-                                  fixed(r.turn_deg, 2)));
+      src.push_back(fmt::format("  ; turn the part to {} deg (mark at 0 deg), then press Start", fixed(r.turn_deg, 2)));
       src.push_back("  HALT");
     }
+    src.push_back(fmt::format("  $BASE=BASE_DATA[{}]", p.turntable.present ? k + 1 : 1));
     src.push_back(fmt::format("  {}( )", r.name));
   }
+  src.push_back("  PTP XHOME");
   src.push_back("END");
 
   const bool never_fly = p.zone_mm <= 0;
@@ -100,11 +129,20 @@ std::vector<PostFile> write_krl(const Program& p) {
       const bool exact = t.fine || t.dwell_s > 0 || last || never_fly;
       const std::string name = fmt::format("P{}_{}", ri + 1, i + 1);
       if (name.size() > kIdent) fail(fmt::format("post krl: point name {} is too long", name));
-      dat.push_back(fmt::format("  DECL E6POS {}={}", name, frame_text(t.position, t.orientation)));
-      const long long v = std::max(1LL, std::llround((first ? p.travel_speed_mm_s : t.speed_mm_s) * 10));
+      dat.push_back(fmt::format("  DECL E6POS {}={}", name, e6pos_text(p, t)));
+      if (first) {
+        // The approach point, by a joint move (exact stop, laser off; a dwell there switches it on
+        // standing still).
+        src.push_back(fmt::format("  PTP {}", name));
+        if (t.dwell_s > 0)
+          src.insert(src.end(), {fmt::format("  {}=TRUE", out), fmt::format("  WAIT SEC {}", fixed(t.dwell_s, 3)),
+                                 fmt::format("  {}=FALSE", out)});
+        continue;
+      }
+      const long long v = std::max(1LL, std::llround(t.speed_mm_s * 10));
       if (v != vel) src.push_back(fmt::format("  $VEL.CP={}", fixed(v / 10000.0, 5)));
       vel = v;
-      const bool want = first ? false : t.laser;
+      const bool want = t.laser;
       if (want != laser)
         src.push_back(fmt::format("  TRIGGER WHEN DISTANCE=0 DELAY=0 DO {}={}", out, want ? "TRUE" : "FALSE"));
       laser = want;

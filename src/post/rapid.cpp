@@ -4,6 +4,8 @@
 //   speeddata [v_tcp mm/s, v_ori deg/s, v_leax mm/s, v_reax deg/s]
 //   zonedata  [finep, pzone_tcp, pzone_ori, pzone_eax, zone_ori, zone_leax, zone_reax]
 //   robtarget [[x,y,z], [q1,q2,q3,q4], [cf1,cf4,cf6,cfx], [eax_a..eax_f]]
+//   jointtarget [[rax_1..rax_6], [eax_a..eax_f]] (degrees)
+// and the controller's SYS.cfg format for CAB_TASK_MODULES and CAB_EXEC_HOOKS (event routines).
 #include "cleanpath/post/rapid.hpp"
 
 #include <fmt/format.h>
@@ -39,6 +41,10 @@ std::string pose_text(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
   return fmt::format("[{},{}]", vec_text(p), quat_text(q));
 }
 
+std::string extax_text(const Program& p, double table_deg) {
+  return p.turntable.present ? fmt::format("[{},9E9,9E9,9E9,9E9,9E9]", fixed(table_deg, 4)) : "[9E9,9E9,9E9,9E9,9E9,9E9]";
+}
+
 // One target: its robtarget declaration and the instructions that reach it.
 struct Block {
   std::string robtarget;
@@ -56,6 +62,7 @@ class Writer {
         speed_name(i == 0 ? p.travel_speed_mm_s : r.targets[i].speed_mm_s);
     }
     for (std::size_t r = 0; r < p.routines.size(); ++r) blocks_.push_back(routine_blocks(r));
+    home_targets();
     check_names();
   }
 
@@ -68,8 +75,47 @@ class Writer {
     main_proc(single, {});
     for (std::size_t r = 0; r < blocks_.size(); ++r) proc(single, p_.routines[r].name, blocks_[r], 0, blocks_[r].size());
     single.push_back("ENDMODULE");
-    if (single.size() <= params_.max_module_lines) return {file(p_.name, single)};
-    return split();
+    std::vector<PostFile> files;
+    if (single.size() <= params_.max_module_lines) files = {file(p_.name, single)};
+    else files = split();
+    files.push_back(laser_module());
+    files.push_back(laser_cfg());
+    return files;
+  }
+
+  std::string laser_off_name() const { return p_.name + "_laser_off"; }
+  std::string laser_module_name() const { return p_.name + "_laser"; }
+
+  // The system module with the laser-off event routine (always loaded: CAB_TASK_MODULES).
+  PostFile laser_module() const {
+    std::vector<std::string> m{fmt::format("MODULE {}(SYSMODULE,NOSTEPIN)", laser_module_name())};
+    if (!p_.warning.empty()) m.push_back("  ! " + post_detail::to_ascii(p_.warning));
+    m.push_back(fmt::format("  ! Program {}: switches the laser off on every stop, quick stop, reset and power-on.", p_.name));
+    m.push_back(fmt::format("  ! Registered as an event routine by {}_SYS.cfg (CAB_EXEC_HOOKS).", p_.name));
+    m.push_back(fmt::format("  PROC {}()", laser_off_name()));
+    m.push_back(fmt::format("    SetDO {}, 0;", p_.laser_signal));
+    m.push_back("  ENDPROC");
+    m.push_back("ENDMODULE");
+    PostFile f = file(laser_module_name(), m);
+    f.name = laser_module_name() + ".sys";
+    return f;
+  }
+
+  // The SYS.cfg fragment (Load parameters, "if no duplicates"): load the module, hook the routine.
+  PostFile laser_cfg() const {
+    // (No comment lines: '#' is the controller's type separator.)
+    std::vector<std::string> c{"SYS:CFG_1.0:6:0::", "#", "CAB_TASK_MODULES:", "",
+                               fmt::format("      -File \"HOME:/{}/{}.sys\" -ModName \"{}\" -Task \"T_ROB1\"", p_.name,
+                                           laser_module_name(), laser_module_name()),
+                               "#", "CAB_EXEC_HOOKS:"};
+    for (const char* shelf : {"STOP", "QSTOP", "RESET", "POWER_ON"}) {
+      c.push_back("");
+      c.push_back(fmt::format("      -Routine \"{}\" -Shelf \"{}\" -Task \"T_ROB1\"", laser_off_name(), shelf));
+    }
+    c.push_back("#");
+    PostFile f = file(p_.name, c);
+    f.name = p_.name + "_SYS.cfg";
+    return f;
   }
 
  private:
@@ -169,6 +215,15 @@ class Writer {
     }
     for (const std::string& h : post_detail::header_lines(p_, true)) out.push_back("  ! " + h);
     if (!p_.robot_model.empty()) out.push_back("  ! robot: " + p_.robot_model);
+    out.push_back(fmt::format("  ! Laser off on every stop: copy {}.sys to HOME:/{}/ and load {}_SYS.cfg (Configuration > "
+                              "File > Load Parameters), then restart the controller.", laser_module_name(), p_.name, p_.name));
+    if (p_.turntable.present) {
+      const Eigen::Quaterniond q(p_.turntable.base_to_table.rotation());
+      out.push_back(fmt::format("  ! Turntable {} ({}): its base frame must be calibrated to {} in the robot base frame "
+                                "(world = robot base); eax_a is its angle (deg).", p_.turntable.unit,
+                                p_.turntable.coordinated ? "coordinated" : "indexed",
+                                pose_text(p_.turntable.base_to_table.translation(), q)));
+    }
     return out;
   }
 
@@ -177,9 +232,21 @@ class Writer {
     out.push_back(fmt::format("  PERS tooldata {} := [TRUE,{},[{},{},[1,0,0,0],0,0,0]];", t.name,
                               pose_text(t.tcp_mm, t.tcp_orientation), fixed(std::max(t.mass_kg, 0.001), 3),
                               vec_text(t.cog_mm)));
-    const Eigen::Quaterniond wq(p_.base_to_wobj.rotation());
-    out.push_back(fmt::format("  PERS wobjdata {} := [FALSE,TRUE,\"\",{},[[0,0,0],[1,0,0,0]]];", p_.wobj_name,
-                              pose_text(p_.base_to_wobj.translation(), wq)));
+    if (p_.turntable.present) {
+      // Coordinated with the table: the user frame is the table's (moved by the system), the object
+      // frame the part on it.
+      const Eigen::Isometry3d oframe = p_.turntable.base_to_table.inverse() * p_.base_to_wobj;
+      out.push_back(fmt::format("  PERS wobjdata {} := [FALSE,FALSE,\"{}\",[[0,0,0],[1,0,0,0]],{}];", p_.wobj_name,
+                                p_.turntable.unit, pose_text(oframe.translation(), Eigen::Quaterniond(oframe.rotation()))));
+    } else {
+      const Eigen::Quaterniond wq(p_.base_to_wobj.rotation());
+      out.push_back(fmt::format("  PERS wobjdata {} := [FALSE,TRUE,\"\",{},[[0,0,0],[1,0,0,0]]];", p_.wobj_name,
+                                pose_text(p_.base_to_wobj.translation(), wq)));
+    }
+    for (const auto& [name, deg] : homes_)
+      out.push_back(fmt::format("  CONST jointtarget {} := [[{},{},{},{},{},{}],{}];", name, fixed(p_.home_deg[0], 4),
+                                fixed(p_.home_deg[1], 4), fixed(p_.home_deg[2], 4), fixed(p_.home_deg[3], 4),
+                                fixed(p_.home_deg[4], 4), fixed(p_.home_deg[5], 4), extax_text(p_, deg)));
     for (const auto& [key, name] : speeds_)
       out.push_back(fmt::format("  CONST speeddata {} := [{},500,5000,1000];", name, fixed(key / 10.0, 1)));
     if (zone_declared_) {
@@ -193,25 +260,31 @@ class Writer {
   }
 
   void main_proc(std::vector<std::string>& out, const std::vector<std::vector<std::string>>& wrappers) const {
+    const std::string& v = speeds_.at(speed_key(p_.travel_speed_mm_s));
+    const std::string tool = p_.tool.name;
     out.push_back("  PROC main()");
     out.push_back(p_.conf_off ? "    ConfL\\Off;" : "    ConfL\\On;");
     out.push_back(p_.sing_wrist ? "    SingArea\\Wrist;" : "    SingArea\\Off;");
     out.push_back(fmt::format("    SetDO {}, 0;", p_.laser_signal));
-    for (const Routine& r : p_.routines) {
-      if (std::abs(r.turn_deg) > 1e-9) {
-        const std::string deg = fixed(r.turn_deg, 2);
-        if (p_.turntable) {
-          out.push_back(fmt::format("    ! The turntable axis moves here: this program does not drive it "
-                                    "(external axes 9E9)."));
-          out.push_back(fmt::format("    TPWrite \"Index the turntable by {} deg about the part axis.\";", deg));
-        } else {
-          out.push_back(fmt::format("    TPWrite \"Turn the part by {} deg about its axis.\";", deg));
-        }
-        out.push_back(fmt::format("    TPReadFK {}, \"Done? OK runs {}\", stEmpty, stEmpty, stEmpty, stEmpty, "
-                                  "\"OK\";", kAnswer, r.name));
-      }
-      out.push_back(fmt::format("    {};", r.name));
+    if (p_.turntable.present) out.push_back(fmt::format("    ActUnit {};", p_.turntable.unit));
+    if (!p_.laser_ready.empty()) {
+      out.push_back(fmt::format("    TPWrite \"Waiting for {} (laser ready)\";", p_.laser_ready));
+      out.push_back(fmt::format("    WaitDI {}, 1;", p_.laser_ready));
     }
+    const bool prompts = !p_.turntable.present && p_.routines.size() > 1;
+    for (std::size_t r = 0; r < p_.routines.size(); ++r) {
+      const Routine& rt = p_.routines[r];
+      if (r == 0 || rt.home_before) out.push_back(fmt::format("    MoveAbsJ {}, {}, fine, {};", home_name(r), v, tool));
+      if (prompts) {
+        // Absolute, so a restart asks for the right angle (the mark: the part's azimuth zero).
+        out.push_back(fmt::format("    TPWrite \"Turn the part to {} deg (mark at 0 deg)\";", fixed(rt.turn_deg, 2)));
+        out.push_back(fmt::format("    TPReadFK {}, \"Part at {} deg? OK runs {}\", stEmpty, stEmpty, stEmpty, "
+                                  "stEmpty, \"OK\";", kAnswer, fixed(rt.turn_deg, 2), rt.name));
+      }
+      out.push_back(fmt::format("    {};", rt.name));
+    }
+    out.push_back(fmt::format("    MoveAbsJ {}, {}, fine, {};", home_name(p_.routines.size()), v, tool));
+    if (p_.turntable.present) out.push_back(fmt::format("    DeactUnit {};", p_.turntable.unit));
     out.push_back("  ENDPROC");
     for (std::size_t r = 0; r < wrappers.size(); ++r) {
       if (wrappers[r].empty()) continue;
@@ -220,6 +293,28 @@ class Writer {
       out.push_back("  ENDPROC");
     }
   }
+
+  // The home jointtargets: one without a turntable; with one, one per table angle used (before
+  // routine r, at its first target's angle; `routines.size()`: the end, at the last angle).
+  void home_targets() {
+    for (std::size_t r = 0; r <= p_.routines.size(); ++r) {
+      const bool end = r == p_.routines.size();
+      if (!end && r > 0 && !p_.routines[r].home_before) continue;  // home always first
+      const double deg = !p_.turntable.present ? 0.0
+                         : end                 ? p_.routines.back().targets.back().table_deg
+                                               : p_.routines[r].targets.front().table_deg;
+      home_of_.push_back(home_key(deg));
+      if (!homes_.count(home_of_.back())) homes_[home_of_.back()] = deg;
+      home_index_[r] = home_of_.back();
+    }
+  }
+  std::string home_key(double deg) const {
+    if (!p_.turntable.present) return "jHome";
+    // jHome_90, jHome_m45 (m: minus), jHome_22_5.
+    std::string n = post_detail::name_number(std::abs(deg), 2);
+    return fmt::format("jHome_{}{}", deg < 0 && n != "0" ? "m" : "", n);
+  }
+  const std::string& home_name(std::size_t r) const { return home_index_.at(r); }
 
   static void proc(std::vector<std::string>& out, const std::string& name, const std::vector<Block>& blocks,
                    std::size_t begin, std::size_t end) {
@@ -231,7 +326,9 @@ class Writer {
 
   // The names we generate must not meet the program's own names (one task, one name space).
   void check_names() const {
-    std::set<std::string> taken = {"trlaseron", "trlaseroff", "nanswer", "main", lower(p_.name)};
+    std::set<std::string> taken = {"trlaseron", "trlaseroff", "nanswer", "main", lower(p_.name), lower(laser_off_name()),
+                                   lower(laser_module_name())};
+    for (const auto& [name, deg] : homes_) taken.insert(lower(name));
     for (const auto& [key, name] : speeds_) taken.insert(lower(name));
     if (zone_declared_) taken.insert(lower(zone_));
     std::vector<std::string> own{p_.tool.name, p_.wobj_name};
@@ -244,7 +341,7 @@ class Writer {
         robtarget_like = std::isdigit(static_cast<unsigned char>(l[i])) || (l[i] == '_' && i > 1);
       if (taken.count(l) || robtarget_like || !seen.insert(l).second)
         fail(fmt::format("post rapid: the name '{}' is used twice or clashes with a generated name (robtargets "
-                         "p<r>_<i>, speeddata vcp*, {}, {}, {}, main, the module name)", n, kTrigOn, kTrigOff, kAnswer));
+                         "p<r>_<i>, speeddata vcp*, jHome*, {}, {}, {}, main, the module names)", n, kTrigOn, kTrigOff, kAnswer));
     }
   }
   static std::string lower(std::string s) {
@@ -260,8 +357,9 @@ class Writer {
     return "zcp" + post_detail::name_number(zone, 3);
   }
 
+  static long long speed_key(double v) { return std::max(1LL, std::llround(v * 10)); }  // 0.1 mm/s resolution
   const std::string& speed_name(double v) {
-    const long long key = std::max(1LL, std::llround(v * 10));  // 0.1 mm/s resolution
+    const long long key = speed_key(v);
     auto it = speeds_.find(key);
     if (it == speeds_.end()) it = speeds_.emplace(key, "vcp" + post_detail::name_number(key / 10.0, 1)).first;
     return it->second;
@@ -280,13 +378,16 @@ class Writer {
       const bool fine = t.fine || t.dwell_s > 0 || last || zone_ == "fine";
       const std::string name = rapid_target_name(r, i);
       Block b;
-      b.robtarget = fmt::format("  CONST robtarget {} := [{},{},[{},{},{},{}],[9E9,9E9,9E9,9E9,9E9,9E9]];", name,
-                                vec_text(t.position), quat_text(t.orientation), t.conf[0], t.conf[1], t.conf[2],
-                                t.conf[3]);
+      b.robtarget = fmt::format("  CONST robtarget {} := [{},{},[{},{},{},{}],{}];", name, vec_text(t.position),
+                                quat_text(t.orientation), t.conf[0], t.conf[1], t.conf[2], t.conf[3],
+                                extax_text(p_, t.table_deg));
       const std::string& v = speed_name(first ? p_.travel_speed_mm_s : t.speed_mm_s);
       const std::string z = fine ? "fine" : zone_;
       const bool want = first ? false : t.laser;
-      if (want != laser && prev_fine) {
+      if (first) {
+        // The approach point on the tool axis, by a joint move (from home or the last retract).
+        b.lines.push_back(fmt::format("    MoveJ {}, {}, {}, {};", name, v, z, tool_wobj));
+      } else if (want != laser && prev_fine) {
         b.lines.push_back(fmt::format("    SetDO {}, {};", sig, want ? 1 : 0));  // standing at a fine point
         b.lines.push_back(fmt::format("    MoveL {}, {}, {}, {};", name, v, z, tool_wobj));
       } else if (want != laser) {
@@ -315,6 +416,9 @@ class Writer {
   bool zone_declared_ = false;
   std::map<long long, std::string> speeds_;
   std::vector<std::vector<Block>> blocks_;
+  std::map<std::string, double> homes_;          // jointtarget name -> table angle
+  std::vector<std::string> home_of_;
+  std::map<std::size_t, std::string> home_index_;  // routine (size(): the end) -> its home jointtarget
 };
 
 }  // namespace

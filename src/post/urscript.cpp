@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "cleanpath/core/error.hpp"
 #include "post/common.hpp"
 
 namespace cleanpath {
@@ -31,17 +32,36 @@ Eigen::Vector3d rotation_vector(const Eigen::Quaterniond& q) {
 
 PostFile write_urscript(const Program& p) {
   post_detail::validate(p, "urscript", 64);
+  if (p.turntable.coordinated)
+    fail("post urscript: URScript has no external axis for a coordinated turntable; not written (turntable.mode indexed "
+         "writes it with manual prompts)");
   std::string s;
   const auto line = [&](int indent, const std::string& text) {
     s.append(static_cast<std::size_t>(indent) * 2, ' ');
     s += text;
     s += '\n';
   };
-  const int dout = p.laser_output;
+  const int dout = p.ur_laser_output;
+  // No external axis: a turntable is turned by the operator to each routine's angle, the targets
+  // expressed in the fixed work object (the part at that angle).
+  const auto in_wobj = [&](const ProgramTarget& t) -> std::pair<Eigen::Vector3d, Eigen::Quaterniond> {
+    if (!p.turntable.present) return {t.position, t.orientation};
+    const Eigen::Isometry3d& b = p.turntable.base_to_table;
+    const Eigen::Isometry3d turn =
+        p.base_to_wobj.inverse() * b * Eigen::AngleAxisd(t.table_deg * 3.14159265358979323846 / 180, Eigen::Vector3d::UnitZ()) *
+        b.inverse() * p.base_to_wobj;
+    return {turn * t.position, Eigen::Quaterniond(turn.rotation()) * t.orientation};
+  };
   line(0, fmt::format("def {}():", p.name));
   for (const std::string& h : post_detail::header_lines(p)) line(1, "# " + h);
   if (!p.robot_model.empty()) line(1, "# robot: " + p.robot_model);
   line(1, "# Poses are the TCP (laser focal point) in the work object frame wobj; m, rad, m/s.");
+  line(1, fmt::format("# Laser off on every stop: in Installation > I/O Setup set digital output {} to 'Low' on program "
+                      "stop (Action in program state change).", dout));
+  line(1, "# Start from a safe position: the first move of each routine is a joint move (movej) to its approach point.");
+  if (p.turntable.present)
+    line(1, fmt::format("# URScript drives no external axis: turn the turntable {} by hand to the angle each prompt asks for.",
+                        p.turntable.unit));
   line(1, fmt::format("set_tcp({})", pose_text(p.tool.tcp_mm, p.tool.tcp_orientation)));
   line(1, fmt::format("set_payload({}, [{}, {}, {}])", fixed(p.tool.mass_kg, 3), fixed(p.tool.cog_mm.x() / 1000, 6),
                       fixed(p.tool.cog_mm.y() / 1000, 6), fixed(p.tool.cog_mm.z() / 1000, 6)));
@@ -63,8 +83,12 @@ PostFile write_urscript(const Program& p) {
       if (want[i] != laser) line(2, fmt::format("set_standard_digital_out({}, {})", dout, want[i] ? "True" : "False"));
       laser = want[i];
       const double v = (i == 0 ? p.travel_speed_mm_s : t.speed_mm_s) / 1000;
-      line(2, fmt::format("movel(pose_trans(wobj, {}), a=1.2, v={}, r={})", pose_text(t.position, t.orientation),
-                          fixed(v, 5), stop ? "0" : blend));
+      const auto [pos, ori] = in_wobj(t);
+      if (i == 0)
+        line(2, fmt::format("movej(pose_trans(wobj, {}), a=1.0, v=0.5, r={})", pose_text(pos, ori), stop ? "0" : blend));
+      else
+        line(2, fmt::format("movel(pose_trans(wobj, {}), a=1.2, v={}, r={})", pose_text(pos, ori), fixed(v, 5),
+                            stop ? "0" : blend));
       if (t.dwell_s > 0) {
         if (!laser) line(2, fmt::format("set_standard_digital_out({}, True)", dout));
         laser = true;
@@ -76,10 +100,17 @@ PostFile write_urscript(const Program& p) {
     line(1, "end");
   }
   line(1, fmt::format("set_standard_digital_out({}, False)", dout));
+  if (p.ur_laser_ready_input >= 0) {
+    line(1, fmt::format("while not get_standard_digital_in({}):", p.ur_laser_ready_input));
+    line(2, "sleep(0.1)");
+    line(1, "end");
+  }
+  const bool prompts = p.routines.size() > 1;
   for (const Routine& r : p.routines) {
-    if (std::abs(r.turn_deg) > 1e-9) {
-      const std::string what = p.turntable ? "Index the turntable" : "Turn the part";
-      line(1, fmt::format("popup(\"{} by {} deg about the part axis, then press Continue\", \"cleanpath\", "
+    if (prompts) {
+      // Absolute, so a restart asks for the right angle (the mark: the part's azimuth zero).
+      const std::string what = p.turntable.present ? "Turn the turntable" : "Turn the part";
+      line(1, fmt::format("popup(\"{} to {} deg (mark at 0 deg), then press Continue\", \"cleanpath\", "
                           "False, False, blocking=True)", what, fixed(r.turn_deg, 2)));
     }
     line(1, fmt::format("{}()", r.name));

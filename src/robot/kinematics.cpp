@@ -40,6 +40,9 @@ RobotModel irb6700(const std::string& name, double c2, double c3) {
   m.offsets = deg(0, 0, -90, 0, 0, 0);
   m.lower = deg(-170, -65, -180, -300, -130, -360);
   m.upper = deg(170, 85, 70, 300, 130, 360);
+  // Axis speeds of the IRB 6700-200/2.60 data sheet (deg/s), taken for the family: the slower
+  // -235 and -150 variants make a joint-move time an underestimate by up to 20 %.
+  m.max_speed = deg(110, 110, 110, 190, 150, 210);
   return m;
 }
 
@@ -95,6 +98,13 @@ const RobotModel& robot_model(const std::string& name) {
     names += fmt::format("{}{}", names.empty() ? "" : ", ", m.name);
   }
   throw Error(fmt::format("unknown robot '{}'; known robots: {}", name, names));
+}
+
+double joint_move_time_s(const RobotModel& robot, const Joints& from, const Joints& to) {
+  double t = 0;
+  for (int j = 0; j < 6; ++j)
+    if (robot.max_speed[j] > 0) t = std::max(t, std::abs(to[j] - from[j]) / robot.max_speed[j]);
+  return t > 0 ? t + 0.5 : 0.0;
 }
 
 Eigen::Isometry3d forward(const RobotModel& robot, const Joints& joints) {

@@ -1,7 +1,9 @@
 #include "cleanpath/robot/regions.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <cmath>
 #include <tuple>
 #include <numbers>
@@ -12,6 +14,7 @@ namespace cleanpath {
 namespace {
 
 constexpr double kTwoPi = 2 * std::numbers::pi;
+constexpr double kDeg = std::numbers::pi / 180;
 
 Eigen::Isometry3d rot_z(double a) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
@@ -26,9 +29,75 @@ Eigen::Isometry3d pose_of(const Target& t) {
   return p;
 }
 
+/// The azimuth (part frame) that faces the robot: towards the robot base from the part axis.
+double facing_azimuth(const RobotSetup& setup) {
+  const Eigen::Vector3d base_in_part = setup.part_to_robot.inverse() * Eigen::Vector3d::Zero();
+  return std::atan2(base_in_part.y(), base_in_part.x());
+}
+
+/// `a` + 2 pi k inside the table's limits, the nearest to 0; throws when none is.
+double fit_table_limits(double a, const TurntableSetup& t) {
+  const double lo = t.min_deg * kDeg, hi = t.max_deg * kDeg;
+  double best = 0;
+  bool found = false;
+  for (int k = -8; k <= 8; ++k) {
+    const double v = a + k * kTwoPi;
+    if (v < lo - 1e-9 || v > hi + 1e-9) continue;
+    if (!found || std::abs(v) < std::abs(best)) best = v, found = true;
+  }
+  if (!found)
+    fail(fmt::format("turntable: the region angle {:.2f} deg is outside turntable.limits_deg [{}, {}] (every "
+                     "turn of a full revolution must fit)", a / kDeg, t.min_deg, t.max_deg));
+  return best;
+}
+
+/// Coordinated turntable (TurntableSetup): the table angle at each target, so the target's azimuth
+/// faces the robot; unwrapped along the path, the change over each move capped at the table's speed
+/// times the move's duration (its length at its speed, plus the dwell before it), then the whole
+/// path shifted by whole turns into the limits.
+std::vector<double> coordinated_angles(const Path& path, const RobotSetup& setup) {
+  const auto& ts = path.targets;
+  std::vector<double> a(ts.size(), 0.0);
+  if (ts.empty()) return a;
+  const double facing = facing_azimuth(setup);
+  const double rate = setup.turntable.speed_deg_s * kDeg;
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    const Eigen::Vector3d& f = ts[i].focus;
+    const double ideal = facing - std::atan2(f.y(), f.x());
+    if (i == 0) {
+      a[i] = std::remainder(ideal, kTwoPi);
+      continue;
+    }
+    const double want = a[i - 1] + std::remainder(ideal - a[i - 1], kTwoPi);
+    const double v = ts[i].speed_mm_s > 0 ? ts[i].speed_mm_s : 100.0;
+    const double dt = (f - ts[i - 1].focus).norm() / v + ts[i - 1].dwell_s;
+    const double cap = rate * dt;
+    a[i] = a[i - 1] + std::clamp(want - a[i - 1], -cap, cap);
+  }
+  const auto [mn, mx] = std::minmax_element(a.begin(), a.end());
+  const double lo = setup.turntable.min_deg * kDeg, hi = setup.turntable.max_deg * kDeg;
+  if (*mx - *mn > hi - lo + 1e-9)
+    fail(fmt::format("turntable: the coordinated path turns the table over {:.0f} deg, more than turntable.limits_deg "
+                     "[{}, {}] allow (plan.pattern serpentine keeps it within about one turn)",
+                     (*mx - *mn) / kDeg, setup.turntable.min_deg, setup.turntable.max_deg));
+  // Whole turns that centre the path in the limits.
+  const double shift = std::round(((lo + hi) / 2 - (*mn + *mx) / 2) / kTwoPi) * kTwoPi;
+  double s = shift;
+  if (*mn + s < lo - 1e-9) s += kTwoPi;
+  if (*mx + s > hi + 1e-9) s -= kTwoPi;
+  if (*mn + s < lo - 1e-9 || *mx + s > hi + 1e-9)
+    fail(fmt::format("turntable: the coordinated path's table angles ({:.0f} deg span) do not fit turntable.limits_deg [{}, {}]",
+                     (*mx - *mn) / kDeg, setup.turntable.min_deg, setup.turntable.max_deg));
+  for (double& v : a) v += s;
+  return a;
+}
+
 /// The reachability of every target of r.plan, region by region, and its statistics (r's reach,
 /// jumps, steps, margins, per-region notes); returns the number of reachable targets.
 std::size_t solve_reach(RegionsResult& r, const RobotSetup& setup, const RobotModel& model) {
+  r.base_to_table = setup.table_frame();
+  r.table_rad.clear();
+  if (setup.turntable.enabled && setup.turntable.coordinated) r.table_rad = coordinated_angles(r.plan.path, setup);
   std::size_t reachable = 0;
   r.jumps = r.laser_on_jumps = 0;
   r.max_step_deg = r.max_step_laser_on_deg = r.max_step_laser_off_deg = 0;
@@ -86,7 +155,8 @@ Attempt attempt(int n, double facing, const std::vector<CleaningPoint>& points, 
       double b = std::fmod(facing - w / 2 + k * w, kTwoPi);
       if (b < 0) b += kTwoPi;
       r.ranges.push_back({b, b + w});
-      r.turn_rad.push_back(std::remainder(-k * w, kTwoPi));
+      const double turn = std::remainder(-k * w, kTwoPi);
+      r.turn_rad.push_back(setup.turntable.enabled ? fit_table_limits(turn, setup.turntable) : turn);
     }
   }
   r.plan = plan_from_points(points, cloud, index, slices, pp, r.ranges);
@@ -96,7 +166,8 @@ Attempt attempt(int n, double facing, const std::vector<CleaningPoint>& points, 
 
 /// The notes on a solved plan: unreachable targets, joint jumps, the regions.
 void summary_notes(RegionsResult& r, std::size_t reachable, const RobotSetup& setup, const RobotModel& model) {
-  const int hi = setup.regions > 0 ? setup.regions : setup.max_regions;
+  const bool coordinated = setup.turntable.enabled && setup.turntable.coordinated;
+  const int hi = coordinated ? 1 : setup.regions > 0 ? setup.regions : setup.max_regions;
   if (r.reachable_fraction < 1.0)
     r.notes.push_back(fmt::format("{} of {} targets are not reachable by the {} with up to {} regions",
                                   r.plan.path.targets.size() - reachable, r.plan.path.targets.size(), model.name,
@@ -110,9 +181,52 @@ void summary_notes(RegionsResult& r, std::size_t reachable, const RobotSetup& se
     r.notes.push_back(fmt::format("{} joint jump{} above {} deg, all on laser-off moves: the robot reorients the "
                                   "tool there with the laser off",
                                   r.jumps, r.jumps == 1 ? "" : "s", setup.reach.max_joint_step_deg));
-  if (r.ranges.size() > 1)
-    r.notes.push_back(fmt::format("{} regions of {:.1f} deg: the part is turned between them", r.ranges.size(),
-                                  360.0 / static_cast<double>(r.ranges.size())));
+  if (coordinated && !r.table_rad.empty()) {
+    const auto [mn, mx] = std::minmax_element(r.table_rad.begin(), r.table_rad.end());
+    r.notes.push_back(fmt::format("coordinated turntable {}: the table turns with each ring ({:.0f}..{:.0f} deg), one region",
+                                  setup.turntable.unit, *mn / kDeg, *mx / kDeg));
+  } else if (r.ranges.size() > 1) {
+    r.notes.push_back(fmt::format("{} regions of {:.1f} deg: {} between them", r.ranges.size(),
+                                  360.0 / static_cast<double>(r.ranges.size()),
+                                  setup.turntable.enabled ? "the turntable " + setup.turntable.unit + " turns the part"
+                                                          : std::string("the operator turns the part")));
+  }
+}
+
+/// robot.home_deg must be inside the joint limits.
+void check_home(const RobotSetup& setup, const RobotModel& model) {
+  const Joints home = joints_from_deg(setup.home_deg);
+  if (!within_limits(model, home))
+    fail(fmt::format("robot.home_deg [{}] is outside the joint limits of the {}", fmt::join(setup.home_deg, ", "),
+                     model.name));
+}
+
+/// The regions holding targets, in program order, with their first and last target.
+struct Span {
+  std::size_t region, first, last;
+};
+std::vector<Span> region_spans(const RegionsResult& r) {
+  std::vector<Span> out;
+  const auto& ts = r.plan.path.targets;
+  for (std::size_t reg = 0; reg < r.ranges.size(); ++reg) {
+    Span s{reg, ts.size(), 0};
+    for (std::size_t i = 0; i < ts.size(); ++i)
+      if (ts[i].region == static_cast<int>(reg)) s.first = std::min(s.first, i), s.last = i;
+    if (s.first < ts.size()) out.push_back(s);
+  }
+  return out;
+}
+
+/// Whether the routine of span k starts from home: the first, before a manual turn, and where the
+/// arm configuration changes from the previous routine's end (see build_program).
+bool starts_from_home(const RegionsResult& r, const std::vector<Span>& spans, std::size_t k, bool turntable,
+                      const RobotModel& model) {
+  if (k == 0) return true;
+  const Span& a = spans[k - 1];
+  const Span& b = spans[k];
+  const bool turned = std::abs(std::remainder(r.turn_rad[b.region] - r.turn_rad[a.region], kTwoPi)) > 1e-9;
+  if (!turntable && turned) return true;
+  return arm_configuration(model, r.reach[a.last].joints) != arm_configuration(model, r.reach[b.first].joints);
 }
 
 }  // namespace
@@ -125,22 +239,37 @@ Eigen::Quaterniond commanded_orientation(const Eigen::Isometry3d& tcp, const Tar
   return q;
 }
 
+Eigen::Isometry3d RobotSetup::table_frame() const {
+  return turntable.enabled && turntable.base_to_table ? *turntable.base_to_table : part_to_robot;
+}
+
+double RegionsResult::table_angle(std::size_t i) const {
+  if (!table_rad.empty()) return table_rad[i];
+  return turn_rad[static_cast<std::size_t>(plan.path.targets[i].region)];
+}
+
+Eigen::Isometry3d RegionsResult::table_motion(double angle) const {
+  return base_to_table * rot_z(angle) * base_to_table.inverse();
+}
+
 Eigen::Isometry3d RegionsResult::tcp_in_base(std::size_t i) const {
-  const Target& t = plan.path.targets[i];
-  return part_to_robot * rot_z(turn_rad[static_cast<std::size_t>(t.region)]) * pose_of(t);
+  return table_motion(table_angle(i)) * part_to_robot * pose_of(plan.path.targets[i]);
 }
 
 RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const PointCloud& cloud, const NeighbourIndex& index,
                            const Slices& slices, const PlanParams& pp, const RobotSetup& setup) {
   const RobotModel& model = robot_model(setup.model);
   if (setup.regions < 0 || setup.max_regions < 1) fail("robot.regions must be >= 0 and robot.max_regions >= 1");
-  // The azimuth (part frame) that faces the robot: towards the robot base from the part axis.
-  const Eigen::Vector3d base_in_part = setup.part_to_robot.inverse() * Eigen::Vector3d::Zero();
-  const double facing = std::atan2(base_in_part.y(), base_in_part.x());
+  if (setup.turntable.enabled && !(setup.turntable.min_deg < setup.turntable.max_deg))
+    fail("turntable.limits_deg must be [min, max] with min < max");
+  check_home(setup, model);
+  const double facing = facing_azimuth(setup);
   Attempt best;
   bool have = false;
-  const int lo = setup.regions > 0 ? setup.regions : 1;
-  const int hi = setup.regions > 0 ? setup.regions : setup.max_regions;
+  // A coordinated table turns the part under the arm during each ring: one region, full rings.
+  const bool coordinated = setup.turntable.enabled && setup.turntable.coordinated;
+  const int lo = coordinated ? 1 : setup.regions > 0 ? setup.regions : 1;
+  const int hi = coordinated ? 1 : setup.regions > 0 ? setup.regions : setup.max_regions;
   for (int n = lo; n <= hi; ++n) {
     Attempt a = attempt(n, facing, points, cloud, index, slices, pp, setup, model);
     const bool all = a.reachable == a.r.plan.path.targets.size() && a.r.jumps == 0;
@@ -174,17 +303,32 @@ Program build_program(const RegionsResult& r, const RobotSetup& setup, const Too
   p.base_to_wobj = r.part_to_robot;
   p.travel_speed_mm_s = travel_speed_mm_s;
   p.header = header;
+  p.home_deg = setup.home_deg;
+  p.turntable.present = setup.turntable.enabled;
+  p.turntable.coordinated = setup.turntable.enabled && setup.turntable.coordinated;
+  p.turntable.unit = setup.turntable.unit;
+  p.turntable.base_to_table = r.base_to_table;
   const auto& ts = r.plan.path.targets;
-  for (std::size_t reg = 0; reg < r.ranges.size(); ++reg) {
+  const Eigen::Isometry3d wobj_inv = r.part_to_robot.inverse();
+  const std::vector<Span> spans = region_spans(r);
+  for (std::size_t k = 0; k < spans.size(); ++k) {
+    const std::size_t reg = spans[k].region;
     Routine rt;
     rt.name = fmt::format("region_{}", reg + 1);
-    rt.turn_deg = r.turn_rad[reg] * 180 / std::numbers::pi;
-    // Turns are relative to the part's position for the previous region.
-    if (reg > 0) rt.turn_deg = std::remainder(r.turn_rad[reg] - r.turn_rad[reg - 1], kTwoPi) * 180 / std::numbers::pi;
-    for (std::size_t i = 0; i < ts.size(); ++i) {
+    rt.turn_deg = r.turn_rad[reg] / kDeg;  // absolute: from the part's position at calibration
+    // Home first; then before the operator turns the part (the arm leaves it), and where the arm
+    // configuration changes (a joint move from the last region could swing the arm through its
+    // singularities next to the part).
+    rt.home_before = starts_from_home(r, spans, k, p.turntable.present, model);
+    for (std::size_t i = spans[k].first; i <= spans[k].last; ++i) {
       const Target& t = ts[i];
       if (t.region != static_cast<int>(reg)) continue;
-      const Eigen::Isometry3d in_wobj = rot_z(r.turn_rad[reg]) * pose_of(t);
+      // With a turntable the work object turns with the table: targets stay in the part frame and
+      // the angle goes to the external axis. Without one the operator's turn about the part axis
+      // (in the fixed work object) is applied to the target.
+      const double angle = r.table_angle(i);
+      const Eigen::Isometry3d in_wobj =
+          p.turntable.present ? pose_of(t) : wobj_inv * r.table_motion(angle) * r.part_to_robot * pose_of(t);
       ProgramTarget pt;
       pt.position = in_wobj.translation();
       const TargetReach& tr = r.reach[i];
@@ -197,11 +341,42 @@ Program build_program(const RegionsResult& r, const RobotSetup& setup, const Too
       pt.dwell_s = t.dwell_s;
       pt.kind = target_kind_name(t.kind);
       pt.layer = t.layer;
+      pt.table_deg = p.turntable.present ? angle / kDeg : 0.0;
       rt.targets.push_back(pt);
     }
-    if (!rt.targets.empty()) p.routines.push_back(std::move(rt));
+    p.routines.push_back(std::move(rt));
   }
   return p;
+}
+
+CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double manual_turn_s) {
+  const RobotModel& model = robot_model(setup.model);
+  const Joints home = joints_from_deg(setup.home_deg);
+  const std::vector<Span> spans = region_spans(r);
+  const bool table = setup.turntable.enabled;
+  const double rate = setup.turntable.speed_deg_s * kDeg;
+  CellMoves m;
+  for (std::size_t k = 0; k < spans.size(); ++k) {
+    const Joints& first = r.reach[spans[k].first].joints;
+    const double turn = k == 0 ? 0.0 : std::abs(r.table_angle(spans[k].first) - r.table_angle(spans[k - 1].last));
+    const double table_s = table ? turn / rate : 0.0;
+    if (starts_from_home(r, spans, k, table, model)) {
+      // To home (with the table turning meanwhile), the operator's turn, out to the approach.
+      const double in = k == 0 ? 0.0 : joint_move_time_s(model, r.reach[spans[k - 1].last].joints, home);
+      const double out = joint_move_time_s(model, home, first);
+      m.home_s += out + (k == 0 ? 0.0 : in);
+      if (k > 0) m.region_change_s += std::max(0.0, table_s - in) + (!table && turn > 1e-9 ? manual_turn_s : 0.0);
+      ++m.home_moves;
+    } else {
+      // A joint move from the last retract to the next approach, the table turning meanwhile.
+      m.region_change_s += std::max(joint_move_time_s(model, r.reach[spans[k - 1].last].joints, first), table_s);
+    }
+  }
+  if (!spans.empty()) {
+    m.home_s += joint_move_time_s(model, r.reach[spans.back().last].joints, home);
+    ++m.home_moves;
+  }
+  return m;
 }
 
 }  // namespace cleanpath

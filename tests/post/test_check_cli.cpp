@@ -60,5 +60,5 @@ TEST(CheckProgramCli, EveryWrittenDialectPasses) {
     }
   const auto r = run_cli(args);
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("ok (5 files)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ok (7 files)"), std::string::npos) << r.out;
 }

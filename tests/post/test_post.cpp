@@ -88,8 +88,10 @@ TEST(Post, OutputIsDeterministic) {
 TEST(Rapid, RobtargetsReproduceThePosesAndAreUnit) {
   const Program p = fixture_program();
   const auto files = write_rapid(p);
-  ASSERT_EQ(files.size(), 1u);
+  ASSERT_EQ(files.size(), 3u);  // the module, the laser-off system module, its SYS.cfg fragment
   EXPECT_EQ(files[0].name, "cleanpath.mod");
+  EXPECT_EQ(files[1].name, "cleanpath_laser.sys");
+  EXPECT_EQ(files[2].name, "cleanpath_SYS.cfg");
   static const std::regex rt(R"(CONST robtarget p(\d+)_(\d+) := (.*);)");
   std::size_t seen = 0;
   for (const std::string& l : lines_of(files[0].content)) {
@@ -137,12 +139,20 @@ TEST(Rapid, ModuleHasDataRoutinesMainAndOperatorPrompts) {
   EXPECT_NE(s.find("CONST speeddata vcp250 := [250.0,500,5000,1000];"), std::string::npos);  // travel
   EXPECT_NE(s.find("ConfL\\Off;"), std::string::npos);
   EXPECT_NE(s.find("SingArea\\Wrist;"), std::string::npos);
-  // main calls the routines in order, with a prompt before each turned region.
-  const auto r1 = s.find("    region_1;"), t2 = s.find("Turn the part by 120.00 deg"), r2 = s.find("    region_2;"),
-             t3 = s.find("Turn the part by -37.50 deg"), r3 = s.find("    region_3;");
+  // main goes home, then calls the routines in order, with an absolute prompt before each (a
+  // restart asks for the right angle), and goes home at the end.
+  const auto h0 = s.find("    MoveAbsJ jHome, vcp250, fine, tLaser;"), t1 = s.find("Turn the part to 0.00 deg (mark at 0 deg)"),
+             r1 = s.find("    region_1;"), t2 = s.find("Turn the part to 120.00 deg (mark at 0 deg)"),
+             r2 = s.find("    region_2;"), t3 = s.find("Turn the part to -37.50 deg (mark at 0 deg)"),
+             r3 = s.find("    region_3;"), h1 = s.rfind("    MoveAbsJ jHome, vcp250, fine, tLaser;");
   ASSERT_NE(r3, std::string::npos);
-  EXPECT_TRUE(r1 < t2 && t2 < r2 && r2 < t3 && t3 < r3);
-  EXPECT_NE(s.find("TPReadFK nAnswer, \"Done? OK runs region_2\""), std::string::npos);
+  EXPECT_TRUE(h0 < t1 && t1 < r1 && r1 < t2 && t2 < r2 && r2 < t3 && t3 < r3 && r3 < h1) << s.substr(s.find("PROC main"), 900);
+  EXPECT_NE(s.find("CONST jointtarget jHome := [[0.0000,0.0000,0.0000,0.0000,30.0000,0.0000],[9E9,9E9,9E9,9E9,9E9,9E9]];"),
+            std::string::npos);
+  EXPECT_NE(s.find("TPReadFK nAnswer, \"Part at 120.00 deg? OK runs region_2\""), std::string::npos);
+  // Each routine reaches its approach point by a joint move, then moves linearly.
+  EXPECT_NE(s.find("    MoveJ p1_1, vcp250, "), std::string::npos);
+  EXPECT_EQ(s.find("    MoveL p1_1,"), std::string::npos);
   // Laser: switched on by position after a fly-by point, dwell at a fine point.
   EXPECT_NE(s.find("TriggIO trLaserOn, 0\\Start\\DOp:=doLaserOn, 1;"), std::string::npos);
   EXPECT_NE(s.find("TriggIO trLaserOff, 0\\Start\\DOp:=doLaserOn, 0;"), std::string::npos);
@@ -153,14 +163,26 @@ TEST(Rapid, ModuleHasDataRoutinesMainAndOperatorPrompts) {
   // The configured variants.
   p.conf_off = false;
   p.sing_wrist = false;
-  p.turntable = true;
+  p.turntable.present = true;
+  for (auto& rt : p.routines)
+    for (auto& t : rt.targets) t.table_deg = rt.turn_deg;
   p.laser_signal = "doLaser2";
+  p.laser_ready = "diReady";
   p.zone_mm = 2.5;
   const auto f2 = write_rapid(p);
   const std::string s2 = f2[0].content;
   EXPECT_NE(s2.find("ConfL\\On;"), std::string::npos);
   EXPECT_NE(s2.find("SingArea\\Off;"), std::string::npos);
-  EXPECT_NE(s2.find("Index the turntable by 120.00 deg"), std::string::npos);
+  // The turntable drives the turns: no prompt, the unit active, the angle in every target.
+  EXPECT_EQ(s2.find("Turn the part"), std::string::npos);
+  EXPECT_LT(s2.find("    ActUnit STN1;"), s2.find("    region_1;"));
+  EXPECT_GT(s2.find("    DeactUnit STN1;"), s2.find("    region_3;"));
+  EXPECT_NE(s2.find("PERS wobjdata wRadome := [FALSE,FALSE,\"STN1\","), std::string::npos);
+  EXPECT_NE(s2.find(",[120.0000,9E9,9E9,9E9,9E9,9E9]];"), std::string::npos);
+  EXPECT_NE(s2.find("CONST jointtarget jHome_m37_5 := [[0.0000,0.0000,0.0000,0.0000,30.0000,0.0000],[-37.5000,9E9,"),
+            std::string::npos);
+  EXPECT_LT(s2.find("    WaitDI diReady, 1;"), s2.find("    region_1;"));
+  EXPECT_NE(f2[1].content.find("    SetDO doLaser2, 0;"), std::string::npos);
   EXPECT_NE(s2.find("DOp:=doLaser2"), std::string::npos);
   EXPECT_NE(s2.find("CONST zonedata zcp2_5 := [FALSE,2.500,"), std::string::npos);
   EXPECT_EQ(s2.find("doLaserOn"), std::string::npos);
@@ -321,11 +343,11 @@ TEST(UrScript, AxisAngleReproducesTheRotationAtAndNear180) {
   const Eigen::Vector3d rv = rotation_vector(Eigen::Quaterniond(Eigen::AngleAxisd(kPi, axis)));
   EXPECT_NEAR(rv.norm(), kPi, 1e-12);
   EXPECT_NEAR(std::abs(rv.normalized().dot(axis)), 1.0, 1e-12);
-  // Printed: every movel pose reproduces its target.
+  // Printed: every movel (and each routine's first movej) pose reproduces its target.
   const Program p = fixture_program();
   const PostFile f = write_urscript(p);
   EXPECT_EQ(f.name, "cleanpath.script");
-  static const std::regex mv(R"(movel\(pose_trans\(wobj, p\[([^\]]+)\]\), a=([^,]+), v=([^,]+), r=([^)]+)\))");
+  static const std::regex mv(R"((?:movel|movej)\(pose_trans\(wobj, p\[([^\]]+)\]\), a=([^,]+), v=([^,]+), r=([^)]+)\))");
   std::vector<const ProgramTarget*> order;
   for (const auto& r : p.routines)
     for (const auto& t : r.targets) order.push_back(&t);
@@ -344,7 +366,7 @@ TEST(UrScript, AxisAngleReproducesTheRotationAtAndNear180) {
     ++k;
   }
   EXPECT_EQ(k, order.size());
-  EXPECT_NE(f.content.find("popup(\"Turn the part by 120.00 deg"), std::string::npos);
+  EXPECT_NE(f.content.find("popup(\"Turn the part to 120.00 deg (mark at 0 deg)"), std::string::npos);
   EXPECT_NE(f.content.find("set_standard_digital_out(1, True)"), std::string::npos);
   EXPECT_NE(f.content.find("sleep(0.750)"), std::string::npos);
 }
@@ -410,7 +432,7 @@ TEST(Post, LaserSwitchingReplaysTheTargets) {
   {  // RAPID
     Replay rp{p};
     bool in_region = false, pending = false, last_stop = true;
-    static const std::regex move(R"(^\s*(MoveL|TriggL) p(\d+)_(\d+), \w+, (?:(\w+), )?(\w+), )");
+    static const std::regex move(R"(^\s*(MoveL|MoveJ|TriggL) p(\d+)_(\d+), \w+, (?:(\w+), )?(\w+), )");
     for (const std::string& l : lines_of(write_rapid(p)[0].content)) {
       std::smatch m;
       if (l.find("PROC region_") != std::string::npos) in_region = true, last_stop = true;
@@ -442,7 +464,7 @@ TEST(Post, LaserSwitchingReplaysTheTargets) {
     bool in_region = false;
     int at_start = -1, at_end = -1;
     bool last_stop = true;
-    static const std::regex lin(R"(^\s*LIN P(\d+)_(\d+)( C_DIS)?$)");
+    static const std::regex lin(R"(^\s*(?:LIN|PTP) P(\d+)_(\d+)( C_DIS)?$)");
     for (const std::string& l : lines_of(write_krl(p)[0].content)) {
       std::smatch m;
       if (l.rfind("DEF region_", 0) == 0) in_region = true, last_stop = true;
@@ -482,7 +504,7 @@ TEST(Post, LaserSwitchingReplaysTheTargets) {
       if (l == "  end") {
         rp.end_routine();
         in_region = false;
-      } else if (l.find("movel(") != std::string::npos) {
+      } else if (l.find("movel(") != std::string::npos || l.find("movej(") != std::string::npos) {
         const bool stop = l.find(", r=0)") != std::string::npos;
         rp.move(r, ++i, rp.laser, stop);
         last_stop = stop;

@@ -37,10 +37,24 @@ struct RobotConfig {
   int max_regions = 16;  ///< robot.max_regions (16: the 30 deg head near the apex of a full scan needs 9, issue 14)
   bool turntable = false;
   double turn_time_s = 120;  ///< robot.turn_time_s: time to turn the part between regions (cell cycle time)
+  std::array<double, 6> home_deg{0, 0, 0, 0, 30, 0};  ///< robot.home_deg (ABB joint convention)
+};
+/// turntable.*: the external axis under the part (used when robot.turntable is true).
+struct TurntableConfig {
+  std::string unit = "STN1";
+  bool coordinated = false;  ///< turntable.mode: indexed | coordinated
+  /// turntable.axis [x, y, z, dx, dy, dz] in the robot base (mm; a point on the axis and its upward
+  /// direction); none: the fitted part axis through the calibration.
+  std::optional<std::array<double, 6>> axis;
+  double min_deg = -360, max_deg = 360;  ///< turntable.limits_deg
+  double speed_deg_s = 60;
 };
 /// tool.* beyond tool.focal_mm (which lives in PlanParams).
 struct ToolConfig {
   std::optional<Eigen::Vector3d> tcp_mm;  ///< TCP (focal point) in the flange frame; none: [0, 0, head_length + focal]
+  /// tool.tcp [x, y, z, qw, qx, qy, qz]: a measured 6-DOF TCP in the flange frame (mm; the tool z is
+  /// the beam, pointing from the head to the focal point); overrides tcp_mm and mount_tilt_deg.
+  std::optional<std::array<double, 7>> tcp;
   double mount_tilt_deg = 0;  ///< the head's beam axis turned from the flange z about the flange y
   double mass_kg = 15;
   double head_radius_mm = 60;
@@ -50,7 +64,12 @@ struct ToolConfig {
 struct OutputConfig {
   std::vector<std::string> formats = {"rapid", "krl", "urscript", "csv"};
   double zone_mm = 1;
-  std::string laser_signal = "doLaserOn";
+  std::string laser_signal = "doLaserOn";  ///< RAPID digital output
+  std::string laser_ready;                 ///< RAPID digital input waited on before the first laser-on ("" none)
+  int krl_laser_out = 1;                   ///< KRL $OUT[n]
+  int krl_laser_ready_in = 0;              ///< KRL $IN[n] waited on (0 none)
+  int urscript_laser_out = 1;              ///< URScript standard digital output
+  int urscript_laser_ready_in = -1;        ///< URScript standard digital input waited on (-1 none)
 };
 /// safety.*: the gate of verify/validation.hpp (head size from tool.*).
 struct SafetyConfig {
@@ -79,6 +98,7 @@ struct JobConfig {
   SegmentParams segment;
   PlanParams plan;  ///< also tool.focal_mm and laser.*; plan.process.line_mm/field_w_mm follow segment.h_mm/w_mm
   RobotConfig robot;
+  TurntableConfig turntable;
   ToolConfig tool;
   SafetyConfig safety;
   OutputConfig output;

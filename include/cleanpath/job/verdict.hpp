@@ -44,8 +44,8 @@ void check_target_names(const JobResult& result, const Program& program);
 /// turned about its axis between angular regions).
 struct TurnStep {
   std::string routine;  ///< e.g. "region_2"
-  double turn_deg = 0;  ///< relative to the part's position for the previous routine
-  bool turntable = false;
+  double turn_deg = 0;  ///< absolute: the part's angle from its position at calibration (mark at 0 deg)
+  bool turntable = false;  ///< the program's turntable drives it
   std::string instruction;  ///< the operator's instruction as the program words it
 };
 /// The turns of `program`, one per routine (turn_deg 0 where nothing turns).

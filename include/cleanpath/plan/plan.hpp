@@ -108,6 +108,7 @@ struct PlanMetrics {
   double laser_on_rate_m2_per_h = 0;  ///< covered area / laser-on time (pipeline)
   double cell_cycle_time_s = 0;     ///< cycle_time_s + moves and part turns between regions (pipeline)
   double region_change_s = 0;       ///< the part of cell_cycle_time_s spent between regions
+  double home_move_s = 0;           ///< the part spent on joint moves from and to home (start, end, where needed)
   double utilisation = 0;       ///< clean_time / cycle_time
   std::size_t targets = 0, clean_targets = 0;
   double max_correction_mm = 0, mean_correction_mm = 0;  ///< centroid -> surface projection

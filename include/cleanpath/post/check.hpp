@@ -16,6 +16,12 @@
 // no bare $OUT after an approximated motion; identifiers <= 24 characters; finite numbers.
 // URScript (.script): def/if/while/thread balanced with end; movel(pose, a=, v=, r=) form; finite
 // numbers. CSV (.csv): header with x,y,z,qw,qx,qy,qz; column count; finite; unit quaternions.
+// RAPID also: jointtarget values; MoveAbsJ; ActUnit/DeactUnit; a work object moved by a unit
+// (ufmec) has ufprog FALSE; when any target sets an external axis (eax_a), every target the
+// program moves to sets it (an active axis without a position is an error on the controller) and
+// a unit is activated (ActUnit). System modules (.sys) are RAPID. SYS.cfg fragments (.cfg): the
+// header, CAB_EXEC_HOOKS rows naming a PROC of the RAPID files checked with it on a known shelf,
+// CAB_TASK_MODULES rows naming one of those modules.
 // Every dialect: the file ends with a newline.
 #include <filesystem>
 #include <string>

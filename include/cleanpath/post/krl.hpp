@@ -11,10 +11,22 @@
 // Numbers: X/Y/Z with 4 decimals (mm), A/B/C with 7 (degrees); the controller's REAL is single
 // precision (~7 significant digits), so it keeps ~1e-5 degrees of that.
 //
-// Limits: S and T are not written (LIN ignores them; the robot's BCO run is a LIN to the first
-// target, so start each routine from a safe pose). BASE_DATA[1] is base_to_wobj, i.e. $WORLD is
-// taken to be the robot base ($ROBROOT at the origin). TOOL_DATA[1] is overwritten with the
-// program's tool. Turning the part is a HALT with a message.
+// Cell moves: PTP XHOME (the controller's home in $config.dat) at the start, before a routine with
+// Routine::home_before and at the end; the first target of each routine (the approach point) by
+// PTP, the rest LIN. Manual turns: a HALT with the absolute angle ("turn the part to 90.00 deg
+// (mark at 0 deg)") before every routine when there are several.
+// Turntable (indexed): the table is the external axis E1 (deg) of every E6POS; $BASE is set per
+// routine to the part at that routine's angle (BASE_DATA[k]). A coordinated turntable needs the
+// controller's external-kinematics base (EK, MACHINE_DEF) set up for the table: not written
+// (an Error); RAPID is.
+// Laser off on every stop: KRL keeps outputs on a stop; the header names the line to add to the
+// submit interpreter (sps.sub) that drops the output whenever the robot interpreter is not active.
+// Program::laser_ready_input: WAIT FOR $IN[n] before the first routine.
+//
+// Limits: S and T are not written (LIN ignores them; the PTP to each routine's approach point
+// takes the controller's nearest configuration: check it in T1 once). BASE_DATA[k] are relative to
+// $WORLD taken as the robot base ($ROBROOT at the origin). TOOL_DATA[1] is overwritten with the
+// program's tool.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <vector>

@@ -6,6 +6,13 @@
 // Frames and units: positions in mm, orientations unit quaternions [w, x, y, z]. Targets are the
 // TCP (the laser focal point) in the WORK OBJECT frame (the part frame); `base_to_wobj` places the
 // work object in the robot base frame (from the calibration). `tcp` is the TCP in the flange frame.
+//
+// With a turntable (Program::turntable.present) the work object sits on the table: targets are in
+// the part frame and carry the table angle (ProgramTarget::table_deg, about the table axis, the z
+// of turntable.base_to_table); the robot-base pose of a target is
+//   base_to_table * Rz(table_deg) * base_to_table^-1 * base_to_wobj * target.
+// Without one, targets of a turned region are already turned into the fixed work object
+// (Routine::turn_deg says where the operator turns the part to).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
@@ -25,14 +32,34 @@ struct ProgramTarget {
   double dwell_s = 0;                  ///< wait here with the laser on (step mode)
   std::string kind = "clean";          ///< clean | transition | approach | retract (comments)
   int layer = -1;
+  double table_deg = 0;                ///< turntable angle at this target (Program::turntable.present)
 };
 
-/// One routine per region (robot/regions): the operator turns the part by `turn_deg` about its axis
-/// (or the turntable does, when `turntable`) before it runs.
+/// One routine per region (robot/regions). `turn_deg` is ABSOLUTE: the angle the part stands at
+/// for this routine, counter-clockwise seen from the apex, from where it stood at calibration (its
+/// azimuth-zero mark at the 0 deg mark of the fixture), so a restart after a stop asks for the
+/// right angle. The turntable drives it (targets' table_deg); without one the operator is asked.
 struct Routine {
   std::string name;  ///< identifier-safe, e.g. "region_1"
   double turn_deg = 0;
+  /// Joint move to Program::home_deg before the routine's first target: at the start, when the arm
+  /// configuration (cfx) differs from the previous routine's, and before a manual turn.
+  bool home_before = false;
   std::vector<ProgramTarget> targets;
+};
+
+/// A single-axis turntable (e.g. an ABB IRBP positioner) carrying the part on its symmetry axis,
+/// driven by the program as an external axis (RAPID eax_a of mechanical unit `unit`, KRL E1).
+struct Turntable {
+  bool present = false;
+  /// The table turns during the cleaning (each target its own angle; the work object moves with
+  /// the table), else only between routines (indexed: one angle per routine).
+  bool coordinated = false;
+  std::string unit = "STN1";  ///< RAPID mechanical unit (ActUnit / DeactUnit, wobjdata ufmec)
+  /// The table's base frame in the robot base frame: its z is the rotation axis (positive angles
+  /// counter-clockwise about it), its origin on the axis. What the controller's base frame of the
+  /// unit must be calibrated to.
+  Eigen::Isometry3d base_to_table = Eigen::Isometry3d::Identity();
 };
 
 struct ToolData {
@@ -53,9 +80,16 @@ struct Program {
   double travel_speed_mm_s = 250;  ///< approach / retract moves
   bool conf_off = true;            ///< RAPID ConfL\Off
   bool sing_wrist = true;          ///< RAPID SingArea\Wrist
-  bool turntable = false;
+  Turntable turntable;
+  /// Home position (joints, degrees, ABB convention): MoveAbsJ there at start and end, before a
+  /// manual turn and between routines of different arm configurations.
+  std::array<double, 6> home_deg{0, 0, 0, 0, 30, 0};
   std::string laser_signal = "doLaserOn";  ///< RAPID digital output that switches the laser
-  int laser_output = 1;  ///< KRL $OUT[n] and URScript set_digital_out(n) index of the laser
+  std::string laser_ready;    ///< RAPID digital input waited on before the first laser-on ("" none)
+  int laser_output = 1;       ///< KRL $OUT[n] of the laser
+  int laser_ready_input = 0;  ///< KRL $IN[n] waited on before the first laser-on (0 none)
+  int ur_laser_output = 1;       ///< URScript standard digital output of the laser (0..7)
+  int ur_laser_ready_input = -1;  ///< URScript standard digital input waited on (0..7, -1 none)
   std::vector<std::string> header;  ///< comment lines: version, job, scan, date, metrics, warnings
   /// A one-line mark that EVERY file of every dialect carries when non-empty (a program written
   /// with --force past a failed safety gate): the RAPID main and secondary modules, KRL .src and

@@ -43,6 +43,7 @@ struct RobotModel {
   Joints offsets{};       ///< theta = sign * J - offset (radians)
   Joints lower{}, upper{};  ///< joint limits, controller convention (radians)
   std::array<int, 6> signs{1, 1, 1, 1, 1, 1};
+  Joints max_speed{};  ///< axis speeds (rad/s, data sheet), for joint-move time estimates
 };
 
 /// The table of supported robots, one row each: ABB IRB 6700-200/2.60, -235/2.65 and -150/3.20
@@ -52,6 +53,11 @@ const std::vector<RobotModel>& robot_models();
 /// The row named `name` (e.g. "IRB6700-200/2.60"; case and spaces ignored, so "irb 6700-200/2.60"
 /// works). Throws Error listing the known names.
 const RobotModel& robot_model(const std::string& name);
+
+/// Estimated time of a joint move (MoveAbsJ / MoveJ) between two joint positions at full axis
+/// speed: the slowest axis's travel over its data-sheet speed, plus 0.5 s for acceleration and
+/// settling; 0 for no motion. An estimate for cycle times, not a motion simulation.
+double joint_move_time_s(const RobotModel& robot, const Joints& from, const Joints& to);
 
 /// Flange (tool0) pose in the base frame.
 Eigen::Isometry3d forward(const RobotModel& robot, const Joints& joints);

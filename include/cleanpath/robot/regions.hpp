@@ -18,6 +18,8 @@
 // the galvo line, and the h x w field of step mode, are symmetric under a half turn but not under any
 // other rotation. A head with a round spot and no scanner may allow any roll (e.g. 5 deg steps).
 #include <Eigen/Geometry>
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +30,25 @@
 
 namespace cleanpath {
 
+/// A single-axis turntable under the part (robot.turntable, turntable.*). The part stands on it on
+/// its symmetry axis; the program drives it as an external axis (post/program.hpp Turntable).
+///  - indexed: the table turns to region k's angle between regions (laser off), as the operator
+///    would; one angle per region.
+///  - coordinated: one region; the table turns during each ring so the target in front of the robot
+///    keeps facing it and the arm holds nearly one pose (a whole ring in one pass). The angle follows
+///    the target's azimuth, its rate capped at speed_deg_s over each move's time (near the apex the
+///    arm takes the rest of the turn), inside [min_deg, max_deg].
+struct TurntableSetup {
+  bool enabled = false;
+  bool coordinated = false;
+  std::string unit = "STN1";
+  /// The table frame in the robot base (z: the rotation axis, origin on it); none: the part frame
+  /// (the fitted part axis through the calibration), i.e. the part is centred on the table.
+  std::optional<Eigen::Isometry3d> base_to_table;
+  double min_deg = -360, max_deg = 360;  ///< the table's angle limits
+  double speed_deg_s = 60;               ///< its speed (region changes; the coordinated rate cap)
+};
+
 struct RobotSetup {
   std::string model = "IRB6700-200/2.60";
   Eigen::Isometry3d part_to_robot = Eigen::Isometry3d::Identity();  ///< part frame -> robot base
@@ -35,11 +56,20 @@ struct RobotSetup {
   ReachParams reach;
   int regions = 0;       ///< robot.regions: 0 = the smallest count that works, else exactly this
   int max_regions = 16;  ///< robot.max_regions
+  TurntableSetup turntable;
+  std::array<double, 6> home_deg{0, 0, 0, 0, 30, 0};  ///< robot.home_deg (checked inside the limits)
+  /// The table frame in the robot base: turntable.base_to_table when given and the table is
+  /// enabled, else the part frame (the operator turns the part about its own axis).
+  Eigen::Isometry3d table_frame() const;
 };
 
 struct RegionsResult {
   std::vector<AzimuthRange> ranges;
-  std::vector<double> turn_rad;        ///< per region
+  std::vector<double> turn_rad;        ///< per region: the part's (the table's) angle, absolute
+  /// Coordinated turntable: the table angle at each target of plan.path (radians); empty otherwise
+  /// (the region's turn_rad holds for all its targets).
+  std::vector<double> table_rad;
+  Eigen::Isometry3d base_to_table = Eigen::Isometry3d::Identity();  ///< RobotSetup::table_frame()
   Plan plan;                           ///< planned with these regions
   std::vector<TargetReach> reach;      ///< per target of plan.path
   double reachable_fraction = 0, min_j5_deg = 0, min_limit_margin_deg = 0;
@@ -49,7 +79,12 @@ struct RegionsResult {
   int jumps = 0;                      ///< moves above robot.max_joint_step_deg, laser on or off
   int laser_on_jumps = 0;             ///< those on laser-on moves
   std::vector<std::string> notes;
-  /// The robot-base TCP pose of target i (its region's turn applied).
+  /// The table angle of target i (radians): table_rad[i], else its region's turn.
+  double table_angle(std::size_t i) const;
+  /// The motion of the table (or the operator's turn) by `angle` about the table axis, in the base
+  /// frame: base_to_table * Rz(angle) * base_to_table^-1.
+  Eigen::Isometry3d table_motion(double angle) const;
+  /// The robot-base TCP pose of target i (its table angle applied).
   Eigen::Isometry3d tcp_in_base(std::size_t i) const;
   Eigen::Isometry3d part_to_robot = Eigen::Isometry3d::Identity();
 };
@@ -58,6 +93,17 @@ struct RegionsResult {
 /// its rotation with the roll about the tool axis the reachability solver chose (when reachable),
 /// unit, w >= 0.
 Eigen::Quaterniond commanded_orientation(const Eigen::Isometry3d& tcp, const TargetReach& reach);
+
+/// The moves of the cell outside the cleaning path, as build_program orders them: from home to the
+/// first approach, between regions, from the last retract back home. Joint moves take
+/// joint_move_time_s; a turntable turns at turntable.speed_deg_s while the arm moves (the slower of
+/// the two); an operator's turn takes `manual_turn_s` with the arm at home.
+struct CellMoves {
+  double home_s = 0;           ///< joint moves from and to home (the start, the end, where needed between regions)
+  double region_change_s = 0;  ///< the rest of the time between regions (table or manual turns, joint moves)
+  int home_moves = 0;          ///< MoveAbsJ home count
+};
+CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double manual_turn_s);
 
 /// Plans regions (see the file comment). `plan_params` as for plan_path.
 RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const PointCloud& part_cloud,
@@ -69,8 +115,10 @@ RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const Point
 void resolve_reach(RegionsResult& r, const RobotSetup& setup);
 
 /// The controller-neutral program (post/program.hpp): one routine per region, targets = TCP in the
-/// work object frame (the part frame at calibration, the region's turn applied), joints and confdata
-/// from the reachability result.
+/// work object frame (without a turntable: the part frame at calibration, the region's turn
+/// applied; with one: the part frame, the table angle in table_deg), joints and confdata from the
+/// reachability result; Routine::turn_deg absolute; home_before at the first routine, before every
+/// manual turn and where the arm configuration changes.
 Program build_program(const RegionsResult& regions, const RobotSetup& setup, const ToolData& tool,
                       double travel_speed_mm_s, const std::vector<std::string>& header);
 
