@@ -75,7 +75,7 @@ void check_cfg(const Source& s, const std::vector<const Source*>& rapid, Problem
     out.push_back({s.name, 1, "a SYS.cfg file starts with its header SYS:CFG_1.0:<version>::"});
     return;
   }
-  std::string type;  // the current record type
+  std::string type, type_shown;  // the current record type (lower case, as written)
   for (std::size_t li = 1; li < s.lines.size(); ++li) {
     const int ln = static_cast<int>(li + 1);
     std::string row(trim(s.lines[li]));
@@ -90,7 +90,8 @@ void check_cfg(const Source& s, const std::vector<const Source*>& rapid, Problem
       continue;
     }
     if (row.back() == ':' && row[0] != '-') {
-      type = lower(row.substr(0, row.size() - 1));
+      type_shown = row.substr(0, row.size() - 1);
+      type = lower(type_shown);
       continue;
     }
     if (row[0] != '-') {
@@ -106,13 +107,13 @@ void check_cfg(const Source& s, const std::vector<const Source*>& rapid, Problem
       out.push_back({s.name, ln, "malformed row: a quoted value is not closed, or text outside -Name \"value\""});
       continue;
     }
-    const auto need = [&](const char* key) {
+    const auto need = [&](const char* key, const char* shown) {
       if (a.count(key) && !a[key].empty()) return true;
-      out.push_back({s.name, ln, fmt::format("{} row without -{}", type, key)});
+      out.push_back({s.name, ln, fmt::format("{} row without -{}", type_shown, shown)});
       return false;
     };
     if (type == "cab_exec_hooks") {
-      if (need("routine") && cross) {
+      if (need("routine", "Routine") && cross) {
         const auto it = procs.find(lower(a["routine"]));
         if (it == procs.end())
           out.push_back({s.name, ln, fmt::format("event routine '{}' is not a PROC of the RAPID files checked with it",
@@ -121,13 +122,13 @@ void check_cfg(const Source& s, const std::vector<const Source*>& rapid, Problem
           out.push_back({s.name, ln, fmt::format("event routine '{}' takes parameters (an event routine takes none)",
                                                  a["routine"])});
       }
-      if (need("shelf") && !kShelves.count(lower(a["shelf"])))
+      if (need("shelf", "Shelf") && !kShelves.count(lower(a["shelf"])))
         out.push_back({s.name, ln, fmt::format("-Shelf \"{}\" is not an event (POWER_ON, START, STOP, QSTOP, RESTART, RESET, "
                                                "STEP)", a["shelf"])});
-      if (!a.count("alltask") && !a.count("allmotiontask")) need("task");
+      if (!a.count("alltask") && !a.count("allmotiontask")) need("task", "Task");
     } else if (type == "cab_task_modules") {
-      need("file");
-      if (need("modname") && cross && !modules.count(lower(a["modname"])))
+      need("file", "File");
+      if (need("modname", "ModName") && cross && !modules.count(lower(a["modname"])))
         out.push_back({s.name, ln, fmt::format("module '{}' is not among the RAPID files checked with it", a["modname"])});
     }
   }

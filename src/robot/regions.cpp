@@ -80,14 +80,15 @@ std::vector<double> coordinated_angles(const Path& path, const RobotSetup& setup
     fail(fmt::format("turntable: the coordinated path turns the table over {:.0f} deg, more than turntable.limits_deg "
                      "[{}, {}] allow (plan.pattern serpentine keeps it within about one turn)",
                      (*mx - *mn) / kDeg, setup.turntable.min_deg, setup.turntable.max_deg));
-  // Whole turns that centre the path in the limits.
-  const double shift = std::round(((lo + hi) / 2 - (*mn + *mx) / 2) / kTwoPi) * kTwoPi;
-  double s = shift;
-  if (*mn + s < lo - 1e-9) s += kTwoPi;
-  if (*mx + s > hi + 1e-9) s -= kTwoPi;
-  if (*mn + s < lo - 1e-9 || *mx + s > hi + 1e-9)
-    fail(fmt::format("turntable: the coordinated path's table angles ({:.0f} deg span) do not fit turntable.limits_deg [{}, {}]",
-                     (*mx - *mn) / kDeg, setup.turntable.min_deg, setup.turntable.max_deg));
+  // A shift s of the whole path into the limits: s in [lo - min, hi - max]. Whole turns keep each
+  // target facing the robot; when no whole turn fits, the end of that interval nearest one, i.e.
+  // the arm works the rings that much off its facing side (noted).
+  const double s_lo = lo - *mn, s_hi = hi - *mx;
+  double s = std::round((s_lo + s_hi) / 2 / kTwoPi) * kTwoPi;
+  if (s < s_lo - 1e-9 || s > s_hi + 1e-9) {
+    const double k_lo = std::floor(s_lo / kTwoPi) * kTwoPi, k_hi = std::ceil(s_hi / kTwoPi) * kTwoPi;
+    s = (s_lo - k_lo) < (k_hi - s_hi) ? s_lo : s_hi;
+  }
   for (double& v : a) v += s;
   return a;
 }
@@ -183,8 +184,13 @@ void summary_notes(RegionsResult& r, std::size_t reachable, const RobotSetup& se
                                   r.jumps, r.jumps == 1 ? "" : "s", setup.reach.max_joint_step_deg));
   if (coordinated && !r.table_rad.empty()) {
     const auto [mn, mx] = std::minmax_element(r.table_rad.begin(), r.table_rad.end());
-    r.notes.push_back(fmt::format("coordinated turntable {}: the table turns with each ring ({:.0f}..{:.0f} deg), one region",
-                                  setup.turntable.unit, *mn / kDeg, *mx / kDeg));
+    const Eigen::Vector3d& f0 = r.plan.path.targets.front().focus;
+    const double off = std::remainder(r.table_rad.front() - (facing_azimuth(setup) - std::atan2(f0.y(), f0.x())), kTwoPi);
+    r.notes.push_back(fmt::format("coordinated turntable {}: the table turns with each ring ({:.0f}..{:.0f} deg), one region{}",
+                                  setup.turntable.unit, *mn / kDeg, *mx / kDeg,
+                                  std::abs(off) > 1e-6 ? fmt::format("; the arm works {:.0f} deg off the side facing it (the "
+                                                                     "table's limits)", off / kDeg)
+                                                       : std::string()));
   } else if (r.ranges.size() > 1) {
     r.notes.push_back(fmt::format("{} regions of {:.1f} deg: {} between them", r.ranges.size(),
                                   360.0 / static_cast<double>(r.ranges.size()),

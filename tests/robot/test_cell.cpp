@@ -1,0 +1,210 @@
+// The cell (issue 18): a program's joints, run through the robot's forward kinematics with the
+// table angle, put the TCP on every target, for a part turned by hand, an indexed turntable and a
+// coordinated one; the programs drive the table and go home; a coordinated table keeps the ring in
+// front of the robot; the cell cycle ranks coordinated < indexed < manual.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <regex>
+
+#include "cleanpath/cloud/synth.hpp"
+#include "cleanpath/core/error.hpp"
+#include "cleanpath/job/pipeline.hpp"
+#include "cleanpath/post/check.hpp"
+#include "cleanpath/post/rapid.hpp"
+#include "cleanpath/robot/calibration.hpp"
+#include "cleanpath/robot/regions.hpp"
+
+namespace cleanpath {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180;
+
+enum class Mode { manual, indexed, coordinated };
+
+struct Cell {
+  JobConfig job;
+  JobResult r;
+  Program p;
+};
+
+/// The sample cell of the demo: the part 2.2 m in front of an IRB 6700-200/2.60, base down.
+const Cell& cell(Mode mode) {
+  static std::map<Mode, Cell> cache;
+  auto it = cache.find(mode);
+  if (it != cache.end()) return it->second;
+  SynthParams sp;
+  sp.points = 150000;
+  sp.seed = 1;
+  const SynthResult scan = synth_radome(sp);
+  Cell c;
+  c.job.tool.mount_tilt_deg = 30;
+  const Eigen::Isometry3d part_to_robot = parse_matrix4(
+      {-0.999999, 0.00101104, 0.000331104, 2200, -0.00101122, -1, 0.000034034, -0.0950298, 0.000331193, 0.000033379, 1,
+       25.4204, 0, 0, 0, 1},
+      "the sample cell");
+  c.job.robot.scan_to_robot = part_to_robot * scan.truth.pose.inverse();
+  c.job.robot.turntable = mode != Mode::manual;
+  c.job.turntable.coordinated = mode == Mode::coordinated;
+  c.r = run_pipeline(scan.cloud, c.job, "synth");
+  EXPECT_TRUE(c.r.robot.has_value());
+  if (c.r.robot)
+    c.p = build_program(*c.r.robot, c.r.robot_setup, tool_data(c.job), c.job.plan.travel_speed_mm_s, {"test"});
+  return cache.emplace(mode, std::move(c)).first->second;
+}
+
+Eigen::Isometry3d pose(const ProgramTarget& t) {
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.linear() = t.orientation.toRotationMatrix();
+  p.translation() = t.position;
+  return p;
+}
+
+/// Where the controller puts the TCP for a target: the work object in the base, turned by the table.
+Eigen::Isometry3d commanded_in_base(const Program& p, const ProgramTarget& t) {
+  if (!p.turntable.present) return p.base_to_wobj * pose(t);
+  const Eigen::Isometry3d& b = p.turntable.base_to_table;
+  return b * Eigen::AngleAxisd(t.table_deg * kDeg, Eigen::Vector3d::UnitZ()) * b.inverse() * p.base_to_wobj * pose(t);
+}
+
+class CellModes : public ::testing::TestWithParam<Mode> {};
+
+TEST_P(CellModes, ForwardKinematicsOfTheJointsPutsTheTcpOnEveryTarget) {
+  const Cell& c = cell(GetParam());
+  ASSERT_TRUE(c.r.robot.has_value());
+  ASSERT_EQ(c.r.robot->reachable_fraction, 1.0);
+  const RobotModel& model = robot_model(c.r.robot_setup.model);
+  const Eigen::Isometry3d& tcp = c.r.robot_setup.flange_to_tcp;
+  std::size_t n = 0;
+  double worst_mm = 0, worst_deg = 0;
+  for (const Routine& rt : c.p.routines)
+    for (const ProgramTarget& t : rt.targets) {
+      const Joints q = joints_from_deg(t.joints_deg);
+      ASSERT_TRUE(within_limits(model, q));
+      const Eigen::Isometry3d fk = forward(model, q) * tcp;
+      const Eigen::Isometry3d want = commanded_in_base(c.p, t);
+      worst_mm = std::max(worst_mm, (fk.translation() - want.translation()).norm());
+      worst_deg = std::max(worst_deg, Eigen::AngleAxisd(fk.linear().transpose() * want.linear()).angle() / kDeg);
+      ++n;
+    }
+  EXPECT_EQ(n, c.r.plan.path.targets.size());
+  // IK is exact to rounding; 0.01 mm and 0.001 deg are 1 % of the standoff and incidence tolerances.
+  EXPECT_LT(worst_mm, 0.01);
+  EXPECT_LT(worst_deg, 1e-3);
+  // And the same poses as the planned targets in the part frame (the TCP on the surface plan).
+  const auto& ts = c.r.plan.path.targets;
+  std::size_t i = 0;
+  for (const Routine& rt : c.p.routines)
+    for (const ProgramTarget& t : rt.targets) {
+      const Eigen::Vector3d planned = c.r.robot->tcp_in_base(i).translation();
+      EXPECT_LT((commanded_in_base(c.p, t).translation() - planned).norm(), 1e-6) << i;
+      EXPECT_EQ(t.laser, ts[i].laser);
+      ++i;
+    }
+}
+
+TEST_P(CellModes, TheProgramGoesHomeDrivesTheTableAndPassesItsCheck) {
+  const Cell& c = cell(GetParam());
+  ASSERT_TRUE(c.r.robot.has_value());
+  const std::vector<PostFile> files = write_rapid(c.p);
+  const auto problems = check_program(files);
+  EXPECT_TRUE(problems.empty()) << format_problem(problems.front());
+  const std::string& m = files[0].content;
+  const std::size_t main = m.find("PROC main()");
+  ASSERT_NE(main, std::string::npos);
+  EXPECT_NE(m.find("    MoveAbsJ jHome", main), std::string::npos);
+  EXPECT_NE(m.rfind("    MoveAbsJ jHome"), m.find("    MoveAbsJ jHome"));  // start and end
+  const bool table = GetParam() != Mode::manual;
+  EXPECT_EQ(m.find("ActUnit STN1;") != std::string::npos, table);
+  EXPECT_EQ(m.find("Turn the part to") != std::string::npos, !table && c.p.routines.size() > 1);
+  // Every robtarget carries its table angle (eax_a) with a turntable, 9E9 without.
+  static const std::regex rt(R"(CONST robtarget p(\d+)_(\d+) := \[.*\],\[([^,\]]+),)");
+  std::size_t seen = 0;
+  for (const PostFile& f : files) {
+    std::size_t at = 0;
+    while ((at = f.content.find("CONST robtarget", at)) != std::string::npos) {
+      const std::string line = f.content.substr(at, f.content.find('\n', at) - at);
+      std::smatch mt;
+      ASSERT_TRUE(std::regex_search(line, mt, rt)) << line;
+      const ProgramTarget& t = c.p.routines[std::stoul(mt[1]) - 1].targets[std::stoul(mt[2]) - 1];
+      if (table) EXPECT_NEAR(std::stod(mt[3]), t.table_deg, 1e-4) << line;
+      else EXPECT_EQ(mt[3].str(), "9E9");
+      ++seen, ++at;
+    }
+  }
+  EXPECT_EQ(seen, c.r.plan.path.targets.size());
+  // The laser-off hook rides along.
+  ASSERT_EQ(files[files.size() - 1].name, "cleanpath_SYS.cfg");
+  EXPECT_NE(files[files.size() - 1].content.find("-Routine \"cleanpath_laser_off\" -Shelf \"STOP\""), std::string::npos);
+  EXPECT_NE(files[files.size() - 2].content.find("SetDO doLaserOn, 0;"), std::string::npos);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cell, CellModes, ::testing::Values(Mode::manual, Mode::indexed, Mode::coordinated),
+                         [](const auto& info) {
+                           return std::string(info.param == Mode::manual    ? "Manual"
+                                              : info.param == Mode::indexed ? "Indexed"
+                                                                            : "Coordinated");
+                         });
+
+TEST(CellTurntable, IndexedHoldsOneAngleARoutineAndCoordinatedKeepsTheRingInFrontOfTheRobot) {
+  const Cell& ix = cell(Mode::indexed);
+  ASSERT_GT(ix.p.routines.size(), 1u);
+  for (const Routine& rt : ix.p.routines) {
+    for (const ProgramTarget& t : rt.targets) EXPECT_EQ(t.table_deg, rt.turn_deg);
+    EXPECT_GE(rt.turn_deg, -360.0);
+    EXPECT_LE(rt.turn_deg, 360.0);
+  }
+  const Cell& co = cell(Mode::coordinated);
+  ASSERT_EQ(co.p.routines.size(), 1u);  // whole rings, one pass
+  // Where the laser works, seen from the table axis in the robot base: away from the apex (radius
+  // > 100 mm, where the table's speed cap never binds) the ring's working point stays put while
+  // the part turns under it. Without the table it would sweep the full 360 deg.
+  const Eigen::Isometry3d& b = co.p.turntable.base_to_table;
+  double lo = 1e9, hi = -1e9;
+  double table_lo = 1e9, table_hi = -1e9;
+  for (const ProgramTarget& t : co.p.routines[0].targets) {
+    table_lo = std::min(table_lo, t.table_deg), table_hi = std::max(table_hi, t.table_deg);
+    if (!t.laser || std::hypot(t.position.x(), t.position.y()) < 100) continue;
+    const Eigen::Vector3d in_table = b.inverse() * commanded_in_base(co.p, t).translation();
+    double a = std::atan2(in_table.y(), in_table.x()) / kDeg;
+    if (lo < 1e8 && a - lo > 180) a -= 360;
+    if (lo < 1e8 && hi - a > 180) a += 360;
+    lo = std::min(lo, a), hi = std::max(hi, a);
+  }
+  EXPECT_LT(hi - lo, 10.0) << lo << " .. " << hi;
+  EXPECT_GT(table_hi - table_lo, 350.0);  // the table does the turning
+  EXPECT_GE(table_lo, -360.0);
+  EXPECT_LE(table_hi, 360.0);
+  // The cell cycle: one pass beats indexing, which beats an operator's turns (120 s each).
+  const Cell& mn = cell(Mode::manual);
+  EXPECT_LT(co.r.plan.metrics.cell_cycle_time_s, ix.r.plan.metrics.cell_cycle_time_s);
+  EXPECT_LT(ix.r.plan.metrics.cell_cycle_time_s, mn.r.plan.metrics.cell_cycle_time_s);
+  EXPECT_GE(mn.r.plan.metrics.region_change_s, 120.0 * static_cast<double>(mn.p.routines.size() - 1));
+  // Home and back each time the operator turns the part: joint moves of seconds, not nothing.
+  EXPECT_GT(mn.r.plan.metrics.home_move_s, 2.0 * static_cast<double>(mn.p.routines.size()));
+}
+
+TEST(CellTurntable, LimitsTooNarrowForTheCoordinatedPathAreAnError) {
+  SynthParams sp;
+  sp.points = 60000;
+  sp.seed = 2;
+  const SynthResult scan = synth_radome(sp);
+  JobConfig job;
+  job.tool.mount_tilt_deg = 30;
+  job.robot.scan_to_robot = parse_matrix4({-1, 0, 0, 2200, 0, -1, 0, 0, 0, 0, 1, 25, 0, 0, 0, 1}, "cell") *
+                            scan.truth.pose.inverse();
+  job.robot.turntable = true;
+  job.turntable.coordinated = true;
+  job.plan.pattern = Pattern::one_way;  // every ring turns the same way: the angle grows a turn a ring
+  try {
+    run_pipeline(scan.cloud, job, "synth");
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("turntable.limits_deg"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace cleanpath
