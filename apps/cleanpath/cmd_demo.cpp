@@ -31,6 +31,7 @@ struct DemoArgs {
   JobCli job;
   bool timestamp = true;
   double cell_x_mm = 2200;
+  bool manual_turns = false;  ///< the sample cell without its turntable: the operator turns the part
 };
 
 /// The built-in sample radome: a fighter-nose-sized tangent ogive, 1200 mm long, 900 mm at the base.
@@ -97,7 +98,11 @@ int run_demo(const DemoArgs& a) {
   JobConfig run_job = job;
   // The sample cell's laser head is mounted 30 deg off the flange axis (as such heads usually are):
   // with a straight head the wrist passes through its singularity near the apex.
-  if (run_job.tool.mount_tilt_deg == 0 && !run_job.tool.tcp_mm) run_job.tool.mount_tilt_deg = 30;
+  if (run_job.tool.mount_tilt_deg == 0 && !run_job.tool.tcp_mm && !run_job.tool.tcp) run_job.tool.mount_tilt_deg = 30;
+  // The sample cell stands the part on a single-axis turntable (an IRBP-type positioner, STN1) on
+  // its axis, indexed between regions (all four dialects can drive or prompt it); --manual-turns
+  // leaves it out (the operator turns the part).
+  if (!a.manual_turns) run_job.robot.turntable = true;
   if (!run_job.robot.scan_to_robot) {
     Eigen::Isometry3d part_to_robot = parse_matrix4(
         {-0.999999, 0.00101104, 0.000331104, a.cell_x_mm, -0.00101122, -1, 0.000034034, -0.0950298, 0.000331193, 0.000033379,
@@ -187,6 +192,7 @@ int run_demo(const DemoArgs& a) {
     say(fmt::format("{:<16}{}: {} region(s), {:.1f} % reachable, min |J5| {:.1f} deg, joint limit margin {:.1f} deg",
                     "robot", r.robot_setup.model, r.robot->ranges.size(), 100 * r.robot->reachable_fraction,
                     r.robot->min_j5_deg, r.robot->min_limit_margin_deg));
+  if (r.robot) say(fmt::format("{:<16}{}", "cell", describe_cell(r)));
   say(fmt::format("{:<16}TCP {:.2f} mm/s, {:.3f} m2 covered in {:.1f} min (cell cycle, part turns included): "
                   "{:.2f} m2/h cell rate, {:.2f} m2/h laser-on (paper: 2.94 m2/h), utilisation {:.0f} %",
                   "process", r.plan.rates.tcp_speed_mm_s, m.covered_area_m2, m.cell_cycle_time_s / 60,
@@ -220,6 +226,8 @@ const Register reg{{"demo", "Run the whole job on the built-in sample radome and
                       app.add_option("--seed", a->seed, "Seed of the simulated scan");
                       add_job_options(app, a->job);
                       app.add_option("--cell-x", a->cell_x_mm, "Sample cell: distance of the part axis from the robot base (mm)");
+                      app.add_flag("--manual-turns", a->manual_turns,
+                                   "Sample cell without its turntable: the operator turns the part between regions");
                       app.add_flag("!--no-timestamp", a->timestamp, "Leave creation times out (byte-identical reruns)");
                       return RunFn([a] { return run_demo(*a); });
                     }}};

@@ -64,6 +64,7 @@ std::string metrics_text(const JobResult& r) {
     s += fmt::format("{:<16}{}: {} region(s), {:.1f} % reachable, min |J5| {:.1f} deg, limit margin {:.1f} deg\n", "robot",
                      r.robot_setup.model, r.robot->ranges.size(), 100 * r.robot->reachable_fraction, r.robot->min_j5_deg,
                      r.robot->min_limit_margin_deg);
+  if (r.robot) s += fmt::format("{:<16}{}\n", "cell", describe_cell(r));
   s += fmt::format("{:<16}TCP {:.2f} mm/s, covered {:.3f} m2, robot cycle {:.0f} s, cell cycle {:.0f} s ({:.1f} min, "
                    "region changes {:.0f} s), laser on {:.0f} s\n",
                    "process", r.plan.rates.tcp_speed_mm_s, m.covered_area_m2, m.cycle_time_s, m.cell_cycle_time_s,
@@ -96,6 +97,7 @@ std::vector<std::string> program_header(const JobResult& r, const JobConfig& job
                                "(laser-on {:.2f} m2/h)",
                                r.robot_setup.model, r.robot->ranges.size(), m.targets, m.covered_area_m2,
                                m.cell_cycle_time_s, m.efficiency_m2_per_h, m.laser_on_rate_m2_per_h));
+  header.push_back("cell: " + describe_cell(r));
   header.push_back(fmt::format("coverage {:.2f} % of the scanned area, standoff error max {:.3f} mm, incidence max {:.2f} deg",
                                100 * r.coverage.coverage_fraction, r.coverage.standoff_error_mm.max,
                                r.coverage.incidence_deg.max));

@@ -533,6 +533,11 @@ const std::vector<KeyDef>& keys() {
          const auto& h = j.robot.home_deg;
          return fmt::format("[{}, {}, {}, {}, {}, {}]", h[0], h[1], h[2], h[3], h[4], h[5]);
        }},
+      {"robot.escape_mm", "joint moves (home, region changes) start and end this far out along the tool axis beyond each "
+       "region's approach and retract, reached by a linear move along the beam (mm; shortened where the robot cannot reach); "
+       "[0, 2000] mm, 0: none",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.robot.escape_mm = number(n, c, {0, 2000, "mm"}); },
+       [](const JobConfig& j) { return num(j.robot.escape_mm); }},
       // ---- turntable (robot.turntable: true) ----
       {"turntable.unit", "the turntable's mechanical unit (RAPID ActUnit, wobjdata ufmec; KRL drives it as E1)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) {

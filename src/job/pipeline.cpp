@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <limits>
 #include <tuple>
 #include <cmath>
 
@@ -214,6 +215,21 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
           100 * r.coverage.coverage_fraction));
     }
   }
+  // Escape moves (robot/regions.hpp): the cell's joint moves start and end well clear of the part.
+  // The inserted targets are laser-off approach/retract points: the coverage does not change, the
+  // per-target figures get the non-clean entries at their places.
+  if (r.robot && job.robot.escape_mm > 0) {
+    const EscapeParams ep{job.robot.escape_mm, 50, job.plan.travel_speed_mm_s};
+    const std::vector<std::size_t> added = add_escapes(*r.robot, r.robot_setup, ep);
+    r.plan = r.robot->plan;
+    CoverageResult& c = r.coverage;
+    for (const std::size_t at : added) {
+      const auto pos = static_cast<std::ptrdiff_t>(at);
+      c.target_standoff_mm.insert(c.target_standoff_mm.begin() + pos, std::numeric_limits<double>::quiet_NaN());
+      c.target_incidence_deg.insert(c.target_incidence_deg.begin() + pos, std::numeric_limits<double>::quiet_NaN());
+      c.target_measured.insert(c.target_measured.begin() + pos, 1);
+    }
+  }
   {
     const SurfaceSamples& ss = r.coverage.samples;
     r.unscanned = unscanned_summary(ss);
@@ -235,9 +251,9 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     m.covered_area_m2 = r.coverage.covered_area_m2;
     m.region_change_s = m.home_move_s = 0;
     if (r.robot) {
-      const CellMoves cm = cell_moves(*r.robot, r.robot_setup, job.robot.turn_time_s);
-      m.region_change_s = cm.region_change_s;
-      m.home_move_s = cm.home_s;
+      r.cell = cell_moves(*r.robot, r.robot_setup, job.robot.turn_time_s);
+      m.region_change_s = r.cell.region_change_s;
+      m.home_move_s = r.cell.home_s;
     }
     m.cell_cycle_time_s = m.cycle_time_s + m.region_change_s + m.home_move_s;
     m.efficiency_m2_per_h = m.cell_cycle_time_s > 0 ? m.covered_area_m2 / (m.cell_cycle_time_s / 3600) : 0.0;
@@ -277,6 +293,12 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   sp.allow_unmeasured = job.plan.unscanned == UnscannedPolicy::revolve;
   r.safety = check_plan(r.part, *r.index, r.plan.path, r.coverage.target_standoff_mm, r.coverage.target_incidence_deg, rc,
                         r.part_to_robot, sp, r.model.get(), &r.coverage.target_measured);
+  // The joint moves outside the path (home, region changes) must clear the part too (issue 18).
+  if (r.robot) {
+    const HeadBody head{job.plan.focal_mm, job.tool.head_length_mm, job.tool.head_radius_mm};
+    for (std::string& f : joint_move_clearance(*r.robot, r.robot_setup, *r.model, head, job.safety.clearance_mm))
+      r.safety.plan_failures.push_back(std::move(f));
+  }
   // The coverage gate (issue 16): every patch cleaned once, or the plan is refused with the patches named.
   if (r.coverage.measured_area_m2 > 0 && r.coverage.coverage_fraction < job.safety.min_coverage) {
     // (The patches hold every uncovered measured sample: their area is the uncovered share.)
@@ -317,6 +339,24 @@ UnscannedSummary unscanned_summary(const SurfaceSamples& ss) {
   u.z_min_mm = zmin, u.z_max_mm = zmax;
   std::tie(u.azimuth_begin_deg, u.azimuth_end_deg) = azimuth_range(bin);
   return u;
+}
+
+std::string describe_cell(const JobResult& r) {
+  if (!r.robot) return {};
+  const TurntableSetup& t = r.robot_setup.turntable;
+  const std::size_t n = r.robot->ranges.size();
+  std::string who;
+  if (t.enabled && t.coordinated)
+    who = fmt::format("turntable {} coordinated: the table turns the part with each ring, one pass", t.unit);
+  else if (t.enabled)
+    who = fmt::format("turntable {} indexed: the table turns the part to {} angle{} between regions", t.unit, n, n == 1 ? "" : "s");
+  else if (n > 1)
+    who = fmt::format("the operator turns the part to {} absolute angles (mark at 0 deg), the robot at home meanwhile", n);
+  else
+    who = "one region, no turn";
+  const PlanMetrics& m = r.plan.metrics;
+  return fmt::format("{}; {} home move{} ({:.0f} s), {:.0f} s between regions", who, r.cell.home_moves,
+                     r.cell.home_moves == 1 ? "" : "s", m.home_move_s, m.region_change_s);
 }
 
 RobotSetup robot_setup(const JobConfig& job, const Frame& frame) {

@@ -117,6 +117,7 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
         e["joints_deg"] = json::array({d[0], d[1], d[2], d[3], d[4], d[5]});
         e["roll_deg"] = tr.roll_rad * 180 / std::numbers::pi;
       }
+      if (r.robot_setup.turntable.enabled) e["table_deg"] = r.robot->table_angle(i) * 180 / std::numbers::pi;
     }
     targets.push_back(e);
   }
@@ -143,6 +144,7 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                   {"covered_area_m2", m.covered_area_m2},
                   {"cell_cycle_time_s", m.cell_cycle_time_s},
                   {"region_change_s", m.region_change_s},
+                  {"home_move_s", m.home_move_s},
                   {"ideal_area_rate_m2_per_h", m.ideal_area_rate_m2_per_h},
                   {"paper_efficiency_m2_per_h", 2.94},
                   {"utilisation", m.utilisation},
@@ -228,6 +230,28 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
   }
   j["touch_up"] = {{"enabled", r.touch_up_enabled}, {"min_mm2", r.touch_up_min_mm2}, {"patches", r.touch_up.spots},
                    {"arcs", r.touch_up.arcs}, {"targets", r.touch_up.targets}, {"clean_length_mm", r.touch_up.clean_length_mm}};
+  if (r.robot) {
+    const TurntableSetup& t = r.robot_setup.turntable;
+    const auto& h = r.robot_setup.home_deg;
+    json cell = {{"description", describe_cell(r)},
+                 {"home_deg", json::array({h[0], h[1], h[2], h[3], h[4], h[5]})},
+                 {"home_moves", r.cell.home_moves},
+                 {"home_move_s", r.cell.home_s},
+                 {"region_change_s", r.cell.region_change_s}};
+    if (t.enabled) {
+      json m = json::array();
+      for (int row = 0; row < 4; ++row)
+        for (int col = 0; col < 4; ++col) m.push_back(r.robot->base_to_table.matrix()(row, col));
+      cell["turntable"] = {{"unit", t.unit},
+                           {"mode", t.coordinated ? "coordinated" : "indexed"},
+                           {"base_to_table", m},
+                           {"limits_deg", json::array({t.min_deg, t.max_deg})},
+                           {"speed_deg_s", t.speed_deg_s}};
+    } else {
+      cell["turntable"] = nullptr;
+    }
+    j["cell"] = cell;
+  }
   j["verdict"] = verdict_name(job_verdict(r, o.force));
   j["programs"] = programs_written(r, job, o.force);
   if (o.program) {

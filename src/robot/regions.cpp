@@ -355,34 +355,170 @@ Program build_program(const RegionsResult& r, const RobotSetup& setup, const Too
   return p;
 }
 
-CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double manual_turn_s) {
+namespace {
+
+/// One joint move of the cell, as build_program orders them.
+struct JointMove {
+  Joints from, to;
+  double from_table = 0, to_table = 0;  ///< table (or part) angle at either end
+  bool via_home_turn = false;           ///< an operator's turn waits at the end of this move (at home)
+  std::string what;
+};
+
+std::vector<JointMove> joint_moves(const RegionsResult& r, const RobotSetup& setup) {
   const RobotModel& model = robot_model(setup.model);
   const Joints home = joints_from_deg(setup.home_deg);
   const std::vector<Span> spans = region_spans(r);
   const bool table = setup.turntable.enabled;
-  const double rate = setup.turntable.speed_deg_s * kDeg;
-  CellMoves m;
+  std::vector<JointMove> moves;
   for (std::size_t k = 0; k < spans.size(); ++k) {
-    const Joints& first = r.reach[spans[k].first].joints;
-    const double turn = k == 0 ? 0.0 : std::abs(r.table_angle(spans[k].first) - r.table_angle(spans[k - 1].last));
-    const double table_s = table ? turn / rate : 0.0;
+    const std::size_t first = spans[k].first;
+    const double a_first = r.table_angle(first);
+    const std::string name = fmt::format("region {}", spans[k].region + 1);
+    if (k == 0) {
+      // The table turns to the first angle during the move from home (the operator's part is at it).
+      moves.push_back({home, r.reach[first].joints, table ? 0.0 : a_first, a_first, false, "home -> " + name});
+      continue;
+    }
+    const std::size_t last = spans[k - 1].last;
+    const double a_last = r.table_angle(last);
+    const std::string prev = fmt::format("region {}", spans[k - 1].region + 1);
     if (starts_from_home(r, spans, k, table, model)) {
-      // To home (with the table turning meanwhile), the operator's turn, out to the approach.
-      const double in = k == 0 ? 0.0 : joint_move_time_s(model, r.reach[spans[k - 1].last].joints, home);
-      const double out = joint_move_time_s(model, home, first);
-      m.home_s += out + (k == 0 ? 0.0 : in);
-      if (k > 0) m.region_change_s += std::max(0.0, table_s - in) + (!table && turn > 1e-9 ? manual_turn_s : 0.0);
-      ++m.home_moves;
+      // To home (the table turns meanwhile; an operator turns the part with the arm there), then out.
+      moves.push_back({r.reach[last].joints, home, a_last, table ? a_first : a_last, !table, prev + " -> home"});
+      moves.push_back({home, r.reach[first].joints, a_first, a_first, false, "home -> " + name});
     } else {
-      // A joint move from the last retract to the next approach, the table turning meanwhile.
-      m.region_change_s += std::max(joint_move_time_s(model, r.reach[spans[k - 1].last].joints, first), table_s);
+      moves.push_back({r.reach[last].joints, r.reach[first].joints, a_last, a_first, false, prev + " -> " + name});
     }
   }
   if (!spans.empty()) {
-    m.home_s += joint_move_time_s(model, r.reach[spans.back().last].joints, home);
-    ++m.home_moves;
+    const std::size_t last = spans.back().last;
+    moves.push_back({r.reach[last].joints, home, r.table_angle(last), r.table_angle(last), false,
+                     fmt::format("region {} -> home", spans.back().region + 1)});
+  }
+  return moves;
+}
+
+}  // namespace
+
+CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double manual_turn_s) {
+  const RobotModel& model = robot_model(setup.model);
+  const double rate = setup.turntable.speed_deg_s * kDeg;
+  const bool table = setup.turntable.enabled;
+  const Joints home = joints_from_deg(setup.home_deg);
+  CellMoves m;
+  for (const JointMove& mv : joint_moves(r, setup)) {
+    const double arm = joint_move_time_s(model, mv.from, mv.to);
+    const double turn = table ? std::abs(mv.to_table - mv.from_table) / rate : 0.0;
+    const bool homeward = mv.to == home, outward = mv.from == home;
+    if (homeward || outward) {
+      m.home_s += std::max(arm, turn);  // the table turns meanwhile
+      if (homeward) ++m.home_moves;
+    } else {
+      m.region_change_s += std::max(arm, turn);
+    }
+    if (mv.via_home_turn) m.region_change_s += manual_turn_s;
   }
   return m;
+}
+
+std::vector<std::size_t> add_escapes(RegionsResult& r, const RobotSetup& setup, const EscapeParams& params) {
+  std::vector<std::size_t> inserted;
+  if (params.escape_mm <= 0) return inserted;
+  if (!(params.step_mm > 0) || !(params.speed_mm_s > 0)) fail("escape: step and speed must be > 0");
+  const RobotModel& model = robot_model(setup.model);
+  const double min_j5 = setup.reach.min_j5_deg * kDeg;
+  const auto& ts = r.plan.path.targets;
+  // Whether the TCP pose of target-like `t` at table angle `angle` has an in-limit IK solution.
+  const auto reachable = [&](const Target& t, double angle) {
+    const Eigen::Isometry3d flange =
+        r.table_motion(angle) * r.part_to_robot * pose_of(t) * setup.flange_to_tcp.inverse();
+    for (const auto& q : inverse_branches(model, flange))
+      if (q && within_limits(model, *q) && std::abs((*q)[4]) >= min_j5) return true;
+    return false;
+  };
+  // The points out from `t` along its tool axis, nearest first, of the longest length that works.
+  const auto chain = [&](const Target& t, double angle, TargetKind kind) {
+    std::vector<Target> out;
+    for (const double f : {1.0, 2.0 / 3.0, 1.0 / 3.0}) {
+      const double len = params.escape_mm * f;
+      const int n = std::max(1, static_cast<int>(std::ceil(len / params.step_mm)));
+      out.clear();
+      bool ok = true;
+      for (int k = 1; k <= n && ok; ++k) {
+        Target e = t;
+        const Eigen::Vector3d back = -t.tool_axis() * (len * k / n);
+        e.position += back, e.focus += back;
+        e.kind = kind, e.laser = false, e.dwell_s = 0, e.slice = -1, e.touch_up = false;
+        e.speed_mm_s = params.speed_mm_s;
+        e.fine = k == n;
+        ok = reachable(e, angle);
+        out.push_back(e);
+      }
+      if (ok) return out;
+    }
+    out.clear();
+    return out;
+  };
+  std::vector<Target> path;
+  path.reserve(ts.size() + 16 * r.ranges.size());
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    const bool first = i == 0 || ts[i - 1].region != ts[i].region;
+    const bool last = i + 1 == ts.size() || ts[i + 1].region != ts[i].region;
+    const double angle = r.table_angle(i);
+    if (first) {
+      std::vector<Target> in = chain(ts[i], angle, TargetKind::approach);
+      std::reverse(in.begin(), in.end());  // outermost first: the joint move ends there
+      for (Target& e : in) inserted.push_back(path.size()), path.push_back(e);
+    }
+    path.push_back(ts[i]);
+    if (last)
+      for (Target& e : chain(ts[i], angle, TargetKind::retract)) inserted.push_back(path.size()), path.push_back(e);
+  }
+  r.plan.path.targets = std::move(path);
+  update_metrics(r.plan);
+  resolve_reach(r, setup);
+  return inserted;
+}
+
+std::vector<std::string> joint_move_clearance(const RegionsResult& r, const RobotSetup& setup, const SurfaceModel& model,
+                                              const HeadBody& head, double clearance_mm) {
+  const RobotModel& robot = robot_model(setup.model);
+  std::vector<std::string> out;
+  for (const JointMove& mv : joint_moves(r, setup)) {
+    double step = 0;
+    for (int j = 0; j < 6; ++j) step = std::max(step, std::abs(mv.to[j] - mv.from[j]));
+    step = std::max(step, std::abs(mv.to_table - mv.from_table));
+    const int n = std::max(1, static_cast<int>(std::ceil(step / kDeg)));
+    double worst = 1e300;
+    for (int s = 0; s <= n; ++s) {
+      const double u = double(s) / n;
+      Joints q;
+      for (int j = 0; j < 6; ++j) q[j] = mv.from[j] + u * (mv.to[j] - mv.from[j]);
+      const double angle = mv.from_table + u * (mv.to_table - mv.from_table);
+      // The head in the part frame, the table (or the part) at its angle.
+      const Eigen::Isometry3d to_part = (r.table_motion(angle) * r.part_to_robot).inverse();
+      const Eigen::Isometry3d tcp = to_part * forward(robot, q) * setup.flange_to_tcp;
+      const Eigen::Vector3d z = tcp.linear().col(2);
+      const Eigen::Vector3d a0 = tcp.translation() - head.focal_mm * z;
+      const int k_max = std::max(1, static_cast<int>(std::ceil(head.length_mm / std::max(1.0, head.radius_mm))));
+      for (int k = 0; k <= k_max; ++k) {
+        const Eigen::Vector3d c = a0 - z * (head.length_mm * k / k_max);
+        const SurfaceModel::Projection pr = model.project(c);
+        const double d = (model.inside(c) ? -std::fabs(pr.signed_distance) : pr.signed_distance) - head.radius_mm;
+        worst = std::min(worst, d);
+      }
+    }
+    if (worst < clearance_mm)
+      out.push_back(worst < -head.radius_mm
+                        ? fmt::format("joint move {}: the laser head passes through the part ({:.0f} mm inside)", mv.what,
+                                      -(worst + head.radius_mm))
+                    : worst < 0
+                        ? fmt::format("joint move {}: the laser head's body cuts {:.0f} mm into the part", mv.what, -worst)
+                        : fmt::format("joint move {}: the laser head passes {:.0f} mm from the part (clearance {} mm)",
+                                      mv.what, worst, clearance_mm));
+  }
+  return out;
 }
 
 }  // namespace cleanpath

@@ -48,7 +48,7 @@ TEST(CheckCell, ATargetWithoutTheTableAngleIsCaught) {
       << problems_of(files);
   // The same for a home jointtarget (no work object there: the program drives the axis elsewhere).
   files = turntable_program();
-  replace_once(files[0].content, "30.0000,0.0000],[0.0000,9E9", "30.0000,0.0000],[9E9,9E9");
+  replace_once(files[0].content, "60.0000,0.0000],[0.0000,9E9", "60.0000,0.0000],[9E9,9E9");
   EXPECT_NE(problems_of(files).find("has no external axis position (eax_a 9E9) but the program drives one"),
             std::string::npos)
       << problems_of(files);
@@ -71,8 +71,8 @@ TEST(CheckCell, MoveAbsJNeedsAJointtarget) {
             std::string::npos)
       << problems_of(files);
   files = turntable_program();
-  replace_once(files[0].content, "CONST jointtarget jHome_0 := [[0.0000,0.0000,0.0000,0.0000,30.0000,0.0000],",
-               "CONST jointtarget jHome_0 := [[0.0000,0.0000,0.0000,30.0000,0.0000],");
+  replace_once(files[0].content, "CONST jointtarget jHome_0 := [[0.0000,-20.0000,20.0000,0.0000,60.0000,0.0000],",
+               "CONST jointtarget jHome_0 := [[0.0000,-20.0000,20.0000,60.0000,0.0000],");
   EXPECT_NE(problems_of(files).find("robax"), std::string::npos) << problems_of(files);
 }
 

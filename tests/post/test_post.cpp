@@ -147,7 +147,7 @@ TEST(Rapid, ModuleHasDataRoutinesMainAndOperatorPrompts) {
              r3 = s.find("    region_3;"), h1 = s.rfind("    MoveAbsJ jHome, vcp250, fine, tLaser;");
   ASSERT_NE(r3, std::string::npos);
   EXPECT_TRUE(h0 < t1 && t1 < r1 && r1 < t2 && t2 < r2 && r2 < t3 && t3 < r3 && r3 < h1) << s.substr(s.find("PROC main"), 900);
-  EXPECT_NE(s.find("CONST jointtarget jHome := [[0.0000,0.0000,0.0000,0.0000,30.0000,0.0000],[9E9,9E9,9E9,9E9,9E9,9E9]];"),
+  EXPECT_NE(s.find("CONST jointtarget jHome := [[0.0000,-20.0000,20.0000,0.0000,60.0000,0.0000],[9E9,9E9,9E9,9E9,9E9,9E9]];"),
             std::string::npos);
   EXPECT_NE(s.find("TPReadFK nAnswer, \"Part at 120.00 deg? OK runs region_2\""), std::string::npos);
   // Each routine reaches its approach point by a joint move, then moves linearly.
@@ -179,7 +179,7 @@ TEST(Rapid, ModuleHasDataRoutinesMainAndOperatorPrompts) {
   EXPECT_GT(s2.find("    DeactUnit STN1;"), s2.find("    region_3;"));
   EXPECT_NE(s2.find("PERS wobjdata wRadome := [FALSE,FALSE,\"STN1\","), std::string::npos);
   EXPECT_NE(s2.find(",[120.0000,9E9,9E9,9E9,9E9,9E9]];"), std::string::npos);
-  EXPECT_NE(s2.find("CONST jointtarget jHome_m37_5 := [[0.0000,0.0000,0.0000,0.0000,30.0000,0.0000],[-37.5000,9E9,"),
+  EXPECT_NE(s2.find("CONST jointtarget jHome_m37_5 := [[0.0000,-20.0000,20.0000,0.0000,60.0000,0.0000],[-37.5000,9E9,"),
             std::string::npos);
   EXPECT_LT(s2.find("    WaitDI diReady, 1;"), s2.find("    region_1;"));
   EXPECT_NE(f2[1].content.find("    SetDO doLaser2, 0;"), std::string::npos);

@@ -3,7 +3,9 @@
 // coordinated one; the programs drive the table and go home; a coordinated table keeps the ring in
 // front of the robot; the cell cycle ranks coordinated < indexed < manual.
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -28,12 +30,13 @@ struct Cell {
   JobConfig job;
   JobResult r;
   Program p;
+  SynthTruth truth;
 };
 
 /// The sample cell of the demo: the part 2.2 m in front of an IRB 6700-200/2.60, base down.
-const Cell& cell(Mode mode) {
-  static std::map<Mode, Cell> cache;
-  auto it = cache.find(mode);
+const Cell& cell(Mode mode, double escape_mm = 300) {
+  static std::map<std::pair<Mode, double>, Cell> cache;
+  auto it = cache.find({mode, escape_mm});
   if (it != cache.end()) return it->second;
   SynthParams sp;
   sp.points = 150000;
@@ -48,11 +51,81 @@ const Cell& cell(Mode mode) {
   c.job.robot.scan_to_robot = part_to_robot * scan.truth.pose.inverse();
   c.job.robot.turntable = mode != Mode::manual;
   c.job.turntable.coordinated = mode == Mode::coordinated;
+  c.job.robot.escape_mm = escape_mm;
+  c.truth = scan.truth;
   c.r = run_pipeline(scan.cloud, c.job, "synth");
   EXPECT_TRUE(c.r.robot.has_value());
   if (c.r.robot)
     c.p = build_program(*c.r.robot, c.r.robot_setup, tool_data(c.job), c.job.plan.travel_speed_mm_s, {"test"});
-  return cache.emplace(mode, std::move(c)).first->second;
+  return cache.emplace(std::make_pair(mode, escape_mm), std::move(c)).first->second;
+}
+
+/// The joint moves the RAPID program makes outside the path, read from the Program as main runs
+/// it (an independent reading of build_program's flags): MoveAbsJ home at the start, before a
+/// routine with home_before and at the end; else a MoveJ from one routine's last target to the
+/// next one's first. Each with the table (or part) angle at both ends.
+struct Move {
+  std::array<double, 6> from, to;
+  double from_deg, to_deg;
+  std::string what;
+};
+std::vector<Move> program_joint_moves(const Program& p) {
+  std::vector<Move> out;
+  const bool table = p.turntable.present;
+  const auto angle = [&](const Routine& rt, const ProgramTarget& t) { return table ? t.table_deg : rt.turn_deg; };
+  for (std::size_t k = 0; k < p.routines.size(); ++k) {
+    const Routine& rt = p.routines[k];
+    const ProgramTarget& first = rt.targets.front();
+    const std::string name = fmt::format("home/{} -> {}", k, rt.name);
+    if (k == 0) {
+      out.push_back({p.home_deg, first.joints_deg, table ? 0.0 : angle(rt, first), angle(rt, first), name});
+      continue;
+    }
+    const Routine& prev = p.routines[k - 1];
+    const ProgramTarget& last = prev.targets.back();
+    if (rt.home_before) {
+      // The table turns during the move home; an operator turns the part with the arm at home.
+      out.push_back({last.joints_deg, p.home_deg, angle(prev, last), table ? angle(rt, first) : angle(prev, last),
+                     prev.name + " -> home"});
+      out.push_back({p.home_deg, first.joints_deg, angle(rt, first), angle(rt, first), "home -> " + rt.name});
+    } else {
+      out.push_back({last.joints_deg, first.joints_deg, angle(prev, last), angle(rt, first), prev.name + " -> " + rt.name});
+    }
+  }
+  const Routine& end = p.routines.back();
+  out.push_back({end.targets.back().joints_deg, p.home_deg, angle(end, end.targets.back()), angle(end, end.targets.back()),
+                 end.name + " -> home"});
+  return out;
+}
+
+/// The least distance (mm, negative inside) of the laser head's axis from the TRUE surface along
+/// a joint move, sampled every 0.5 deg of the largest joint travel.
+double true_clearance_of(const Cell& c, const Move& mv) {
+  const RobotModel& model = robot_model(c.r.robot_setup.model);
+  const Eigen::Isometry3d part_to_shape = c.truth.pose.inverse() * c.r.frame.scan_to_part.inverse();
+  double travel = std::abs(mv.to_deg - mv.from_deg);
+  for (int j = 0; j < 6; ++j) travel = std::max(travel, std::abs(mv.to[j] - mv.from[j]));
+  const int n = std::max(1, static_cast<int>(std::ceil(travel / 0.5)));
+  double worst = 1e300;
+  for (int s = 0; s <= n; ++s) {
+    const double u = double(s) / n;
+    std::array<double, 6> q{};
+    for (int j = 0; j < 6; ++j) q[j] = mv.from[j] + u * (mv.to[j] - mv.from[j]);
+    const double a = (mv.from_deg + u * (mv.to_deg - mv.from_deg)) * kDeg;
+    const Eigen::Isometry3d& b = c.p.turntable.present ? c.p.turntable.base_to_table : c.p.base_to_wobj;
+    const Eigen::Isometry3d part_in_base = b * Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * b.inverse() * c.p.base_to_wobj;
+    const Eigen::Isometry3d tcp = part_in_base.inverse() * forward(model, joints_from_deg(q)) * c.r.robot_setup.flange_to_tcp;
+    const Eigen::Vector3d z = tcp.linear().col(2);
+    const Eigen::Vector3d q0 = tcp.translation() - c.job.plan.focal_mm * z;  // the tool point
+    for (double d = 0; d <= c.job.tool.head_length_mm; d += 10) {
+      const Eigen::Vector3d x = part_to_shape * (q0 - d * z);
+      const double r = c.truth.shape.radius_at(x.z());
+      const bool inside = x.z() >= 0 && x.z() <= c.truth.shape.length_mm && std::hypot(x.x(), x.y()) < r;
+      const double dist = c.truth.shape.distance_to_surface(x) * (inside ? -1 : 1) - c.job.tool.head_radius_mm;
+      worst = std::min(worst, dist);
+    }
+  }
+  return worst;
 }
 
 Eigen::Isometry3d pose(const ProgramTarget& t) {
@@ -141,6 +214,19 @@ TEST_P(CellModes, TheProgramGoesHomeDrivesTheTableAndPassesItsCheck) {
   EXPECT_NE(files[files.size() - 2].content.find("SetDO doLaserOn, 0;"), std::string::npos);
 }
 
+TEST_P(CellModes, EveryJointMoveOfTheProgramClearsTheTruePart) {
+  const Cell& c = cell(GetParam());
+  ASSERT_TRUE(c.r.robot.has_value());
+  EXPECT_TRUE(c.r.safety.plan_failures.empty()) << c.r.safety.summary();
+  const auto moves = program_joint_moves(c.p);
+  EXPECT_GE(moves.size(), c.p.routines.size() + 1);
+  for (const Move& mv : moves) {
+    // The checker models the head on the fitted surface (sub-mm from the truth) and samples every
+    // 1 deg: 2 mm under the clearance covers both.
+    EXPECT_GT(true_clearance_of(c, mv), c.job.safety.clearance_mm - 2) << mv.what;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Cell, CellModes, ::testing::Values(Mode::manual, Mode::indexed, Mode::coordinated),
                          [](const auto& info) {
                            return std::string(info.param == Mode::manual    ? "Manual"
@@ -184,6 +270,20 @@ TEST(CellTurntable, IndexedHoldsOneAngleARoutineAndCoordinatedKeepsTheRingInFron
   EXPECT_GE(mn.r.plan.metrics.region_change_s, 120.0 * static_cast<double>(mn.p.routines.size() - 1));
   // Home and back each time the operator turns the part: joint moves of seconds, not nothing.
   EXPECT_GT(mn.r.plan.metrics.home_move_s, 2.0 * static_cast<double>(mn.p.routines.size()));
+}
+
+TEST(CellTurntable, WithoutEscapesAJointMoveThroughThePartIsRefusedAndIsRealOnTheTrueSurface) {
+  // From a retract 50 mm off the part, MoveAbsJ home swings the head through it (the demo cell,
+  // an operator turning the part): the gate names the move, and the true surface agrees.
+  const Cell& c = cell(Mode::manual, 0);
+  ASSERT_TRUE(c.r.robot.has_value());
+  std::size_t refused = 0;
+  for (const std::string& f : c.r.safety.plan_failures) refused += f.rfind("joint move ", 0) == 0;
+  EXPECT_GT(refused, 0u) << c.r.safety.summary();
+  EXPECT_FALSE(c.r.safety.ok());
+  double worst = 1e300;
+  for (const Move& mv : program_joint_moves(c.p)) worst = std::min(worst, true_clearance_of(c, mv));
+  EXPECT_LT(worst, 0.0);  // inside the true part
 }
 
 TEST(CellTurntable, LimitsTooNarrowForTheCoordinatedPathAreAnError) {

@@ -37,7 +37,8 @@ struct RobotConfig {
   int max_regions = 16;  ///< robot.max_regions (16: the 30 deg head near the apex of a full scan needs 9, issue 14)
   bool turntable = false;
   double turn_time_s = 120;  ///< robot.turn_time_s: time to turn the part between regions (cell cycle time)
-  std::array<double, 6> home_deg{0, 0, 0, 0, 30, 0};  ///< robot.home_deg (ABB joint convention)
+  std::array<double, 6> home_deg{0, -20, 20, 0, 60, 0};  ///< robot.home_deg (ABB joint convention)
+  double escape_mm = 300;  ///< robot.escape_mm: joint moves start and end this far out along the tool axis
 };
 /// turntable.*: the external axis under the part (used when robot.turntable is true).
 struct TurntableConfig {

@@ -72,8 +72,14 @@ struct JobResult {
   double touch_up_min_mm2 = 0;            ///< plan.touch_up_min_mm2 as the job set it
   UnscannedPolicy unscanned_policy = UnscannedPolicy::skip;  ///< plan.unscanned the plan followed
   SafetyReport safety;
+  CellMoves cell;  ///< the moves outside the path (home, region changes), with a robot
   std::vector<StageStats> stages;  ///< every stage's points in/out and wall time, in order
 };
+
+/// One line on how the cell runs the program: who turns the part (operator to absolute angles,
+/// an indexed or a coordinated turntable), the home moves, the time between regions. Empty
+/// without a robot stage.
+std::string describe_cell(const JobResult& r);
 
 /// The robot set-up the job describes (model, TCP, reach limits; part_to_robot from the frame).
 RobotSetup robot_setup(const JobConfig& job, const Frame& frame);

@@ -83,7 +83,7 @@ struct Program {
   Turntable turntable;
   /// Home position (joints, degrees, ABB convention): MoveAbsJ there at start and end, before a
   /// manual turn and between routines of different arm configurations.
-  std::array<double, 6> home_deg{0, 0, 0, 0, 30, 0};
+  std::array<double, 6> home_deg{0, -20, 20, 0, 60, 0};
   std::string laser_signal = "doLaserOn";  ///< RAPID digital output that switches the laser
   std::string laser_ready;    ///< RAPID digital input waited on before the first laser-on ("" none)
   int laser_output = 1;       ///< KRL $OUT[n] of the laser

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "cleanpath/plan/plan.hpp"
+#include "cleanpath/plan/surface_model.hpp"
 #include "cleanpath/post/program.hpp"
 #include "cleanpath/robot/kinematics.hpp"
 #include "cleanpath/robot/reachability.hpp"
@@ -57,7 +58,7 @@ struct RobotSetup {
   int regions = 0;       ///< robot.regions: 0 = the smallest count that works, else exactly this
   int max_regions = 16;  ///< robot.max_regions
   TurntableSetup turntable;
-  std::array<double, 6> home_deg{0, 0, 0, 0, 30, 0};  ///< robot.home_deg (checked inside the limits)
+  std::array<double, 6> home_deg{0, -20, 20, 0, 60, 0};  ///< robot.home_deg (checked inside the limits)
   /// The table frame in the robot base: turntable.base_to_table when given and the table is
   /// enabled, else the part frame (the operator turns the part about its own axis).
   Eigen::Isometry3d table_frame() const;
@@ -99,11 +100,41 @@ Eigen::Quaterniond commanded_orientation(const Eigen::Isometry3d& tcp, const Tar
 /// joint_move_time_s; a turntable turns at turntable.speed_deg_s while the arm moves (the slower of
 /// the two); an operator's turn takes `manual_turn_s` with the arm at home.
 struct CellMoves {
-  double home_s = 0;           ///< joint moves from and to home (the start, the end, where needed between regions)
-  double region_change_s = 0;  ///< the rest of the time between regions (table or manual turns, joint moves)
+  double home_s = 0;           ///< joint moves from and to home (start, end, where needed), the table turning meanwhile
+  double region_change_s = 0;  ///< the rest of the time between regions (joint moves with the table turning, manual turns)
   int home_moves = 0;          ///< MoveAbsJ home count
 };
 CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double manual_turn_s);
+
+/// Escape moves (issue 18): the joint moves of the cell (home, region changes) swing the arm in
+/// joint space, and from a retract 50 mm off the surface that swing can carry the head through
+/// the part. So each region's path is extended: before its first target (the approach) and after
+/// its last (the retract) points on the tool axis out to `escape_mm` further, every `step_mm`
+/// (laser off, travel speed, the outermost a stop point). The joint moves then run between the
+/// outer points and the head goes in and out along its own beam axis. Each escape is the longest of
+/// escape_mm, 2/3 and 1/3 of it whose points all have an inverse-kinematics solution inside the
+/// limits (none: no escape there). reach is solved again.
+struct EscapeParams {
+  double escape_mm = 300;   ///< robot.escape_mm (0: none)
+  double step_mm = 50;      ///< samples along the line (the joint-step check runs between them)
+  double speed_mm_s = 250;  ///< plan.travel_speed_mm_s
+};
+/// Returns the indices of the inserted targets in the new path, ascending.
+std::vector<std::size_t> add_escapes(RegionsResult& r, const RobotSetup& setup, const EscapeParams& params);
+
+/// The laser head's body for the clearance of joint moves: a cylinder of `radius_mm` from the tool
+/// point (the TCP moved back `focal_mm` along the beam) back `length_mm` towards the flange.
+struct HeadBody {
+  double focal_mm = 300, length_mm = 250, radius_mm = 60;
+};
+/// The joint moves outside the path (home -> first approach, retract -> home, retract -> next
+/// approach; the table turning meanwhile), sampled every 1 deg of the largest joint's travel as the
+/// controller interpolates them (linear in the joints and the table angle), checked against the
+/// part's surface model: each move on which the head's body comes closer than `clearance_mm` to
+/// the part (or enters it) gives one line naming the move and the distance. Empty: all clear.
+/// Limits: the head only (not the arm's links); the part (not the fixture or the table).
+std::vector<std::string> joint_move_clearance(const RegionsResult& r, const RobotSetup& setup, const SurfaceModel& model,
+                                              const HeadBody& head, double clearance_mm);
 
 /// Plans regions (see the file comment). `plan_params` as for plan_path.
 RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const PointCloud& part_cloud,
