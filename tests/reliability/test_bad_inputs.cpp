@@ -174,6 +174,12 @@ const std::vector<Case> kTable = {
     {"job_touch_up_min_negative.yaml", {"job", "-c", "{in}"}, "plan.touch_up_min_mm2 = -5 is out of range [0, 1000000] mm2"},
     {"job_touch_up_not_bool.yaml", {"job", "-c", "{in}"}, "expected true or false, got 'maybe' (at key 'plan.touch_up')"},
     {"job_outer_skin_unknown.yaml", {"job", "-c", "{in}"}, "'maybe' is not one of auto, on, off"},
+    // issue 18: the cell's keys
+    {"job_tool_tcp_not_unit.yaml", {"job", "-c", "{in}"}, "the quaternion [0.9, 0, 0.1, 0] has norm 0.905539, not 1"},
+    {"job_turntable_limits_short.yaml", {"job", "-c", "{in}"}, "[-90, 90] is less than one turn"},
+    {"job_home_short.yaml", {"job", "-c", "{in}"}, "expected six joint angles [j1, j2, j3, j4, j5, j6] in degrees"},
+    {"job_turntable_mode_unknown.yaml", {"job", "-c", "{in}"}, "'spinning' is not one of indexed, coordinated"},
+    {"job_urscript_out_range.yaml", {"job", "-c", "{in}"}, "output.urscript_laser_out = 8 is out of range [0, 7]"},
     // issue 15: every numeric key has a physical range, checked when the job loads (1e300, -1e300,
     // 1e20, beyond int, 0 where positive); integers are parsed without overflow
     {"job_rep_rate_huge.yaml", {"job", "-c", "{in}"}, "laser.rep_rate_khz = 1e+300 is out of range [1, 10000] kHz"},

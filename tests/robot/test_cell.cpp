@@ -308,3 +308,56 @@ TEST(CellTurntable, LimitsTooNarrowForTheCoordinatedPathAreAnError) {
 
 }  // namespace
 }  // namespace cleanpath
+
+namespace cleanpath {
+namespace {
+
+TEST(CellTool, AMeasured6DofTcpIsWhatTheProgramsCarryAndWhatTheJointsReach) {
+  // A head mounted 30 deg about the flange y, 4 deg about x, the focal point 12 mm off centre: a
+  // measured TCP, not the tilt shortcut.
+  const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(30 * kDeg, Eigen::Vector3d::UnitY()) *
+                                                  Eigen::AngleAxisd(4 * kDeg, Eigen::Vector3d::UnitX()));
+  JobConfig job = parse_job(fmt::format("tool:\n  tcp: [262.5, 12, 480.25, {}, {}, {}, {}]\n", q.w(), q.x(), q.y(), q.z()),
+                            "test");
+  ASSERT_TRUE(job.tool.tcp.has_value());
+  const ToolData t = tool_data(job);
+  EXPECT_LT((t.tcp_mm - Eigen::Vector3d(262.5, 12, 480.25)).norm(), 1e-12);
+  EXPECT_LT(t.tcp_orientation.angularDistance(q), 1e-9);
+  // The shortcut is overridden.
+  job.tool.mount_tilt_deg = 10;
+  EXPECT_LT(tool_data(job).tcp_orientation.angularDistance(q), 1e-9);
+  // And the robot reaches the targets with it: FK of the joints through this TCP.
+  SynthParams sp;
+  sp.points = 60000;
+  sp.seed = 3;
+  const SynthResult scan = synth_radome(sp);
+  job.robot.scan_to_robot = parse_matrix4({-1, 0, 0, 2200, 0, -1, 0, 0, 0, 0, 1, 25, 0, 0, 0, 1}, "cell") *
+                            scan.truth.pose.inverse();
+  const JobResult r = run_pipeline(scan.cloud, job, "synth");
+  ASSERT_TRUE(r.robot.has_value());
+  const Program p = build_program(*r.robot, r.robot_setup, tool_data(job), job.plan.travel_speed_mm_s, {});
+  EXPECT_LT(p.tool.tcp_orientation.angularDistance(q), 1e-9);
+  const RobotModel& model = robot_model(r.robot_setup.model);
+  Eigen::Isometry3d tcp = Eigen::Isometry3d::Identity();
+  tcp.linear() = q.toRotationMatrix();
+  tcp.translation() = Eigen::Vector3d(262.5, 12, 480.25);
+  std::size_t checked = 0;
+  for (std::size_t k = 0; k < p.routines.size(); ++k)
+    for (std::size_t i = 0; i < p.routines[k].targets.size(); ++i) {
+      const ProgramTarget& pt = p.routines[k].targets[i];
+      if (!r.robot->reach[checked].reachable) {
+        ++checked;
+        continue;
+      }
+      const Eigen::Isometry3d fk = forward(model, joints_from_deg(pt.joints_deg)) * tcp;
+      EXPECT_LT((fk.translation() - (p.base_to_wobj * pt.position)).norm(), 0.01);
+      ++checked;
+    }
+  EXPECT_EQ(checked, r.plan.path.targets.size());
+  // The RAPID tooldata prints it.
+  const std::string m = write_rapid(p)[0].content;
+  EXPECT_NE(m.find("PERS tooldata tLaser := [TRUE,[[262.500,12.000,480.250],"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cleanpath

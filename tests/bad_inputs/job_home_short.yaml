@@ -1,0 +1,2 @@
+robot:
+  home_deg: [0, 0, 30]

@@ -1,0 +1,2 @@
+turntable:
+  limits_deg: [-90, 90]

@@ -1,0 +1,2 @@
+turntable:
+  mode: spinning

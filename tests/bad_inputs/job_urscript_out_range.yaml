@@ -1,0 +1,2 @@
+output:
+  urscript_laser_out: 8
