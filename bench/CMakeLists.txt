@@ -12,3 +12,6 @@ endforeach()
 # A measurement, not a Google Benchmark: the plan's coverage on the simulator's true surface (issue 16).
 add_executable(true_coverage true_coverage.cpp)
 target_link_libraries(true_coverage PRIVATE cleanpath cleanpath_warnings)
+# A measurement: the cell cycle with manual turns, an indexed and a coordinated turntable (issue 18).
+add_executable(cell_modes cell_modes.cpp)
+target_link_libraries(cell_modes PRIVATE cleanpath cleanpath_warnings)

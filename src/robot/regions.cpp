@@ -407,7 +407,9 @@ CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double man
   const bool table = setup.turntable.enabled;
   const Joints home = joints_from_deg(setup.home_deg);
   CellMoves m;
-  for (const JointMove& mv : joint_moves(r, setup)) {
+  const std::vector<JointMove> moves = joint_moves(r, setup);
+  if (!moves.empty()) m.home_moves = 1;  // the program's first MoveAbsJ home, from wherever the arm stands
+  for (const JointMove& mv : moves) {
     const double arm = joint_move_time_s(model, mv.from, mv.to);
     const double turn = table ? std::abs(mv.to_table - mv.from_table) / rate : 0.0;
     const bool homeward = mv.to == home, outward = mv.from == home;

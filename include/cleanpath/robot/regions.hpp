@@ -102,7 +102,7 @@ Eigen::Quaterniond commanded_orientation(const Eigen::Isometry3d& tcp, const Tar
 struct CellMoves {
   double home_s = 0;           ///< joint moves from and to home (start, end, where needed), the table turning meanwhile
   double region_change_s = 0;  ///< the rest of the time between regions (joint moves with the table turning, manual turns)
-  int home_moves = 0;          ///< MoveAbsJ home count
+  int home_moves = 0;          ///< MoveAbsJ home in the program: the first (from wherever the arm stands, not timed), then each timed one
 };
 CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double manual_turn_s);
 
