@@ -103,11 +103,14 @@ class Writer {
 
   // The SYS.cfg fragment (Load parameters, "if no duplicates"): load the module, hook the routine.
   PostFile laser_cfg() const {
-    // (No comment lines: '#' is the controller's type separator.)
-    std::vector<std::string> c{"SYS:CFG_1.0:6:0::", "#", "CAB_TASK_MODULES:", "",
+    // No comment lines ('#' is the controller's type separator) but the forced mark, where a
+    // separator stands anyway.
+    std::vector<std::string> c{"SYS:CFG_1.0:6:0::", "#"};
+    if (!p_.warning.empty()) c.push_back("# " + post_detail::to_ascii(p_.warning));
+    c.insert(c.end(), {"CAB_TASK_MODULES:", "",
                                fmt::format("      -File \"HOME:/{}/{}.sys\" -ModName \"{}\" -Task \"T_ROB1\"", p_.name,
                                            laser_module_name(), laser_module_name()),
-                               "#", "CAB_EXEC_HOOKS:"};
+                               "#", "CAB_EXEC_HOOKS:"});
     for (const char* shelf : {"STOP", "QSTOP", "RESET", "POWER_ON"}) {
       c.push_back("");
       c.push_back(fmt::format("      -Routine \"{}\" -Shelf \"{}\" -Task \"T_ROB1\"", laser_off_name(), shelf));
