@@ -14,6 +14,7 @@
 #include "cleanpath/core/file.hpp"
 #include "cleanpath/core/random.hpp"
 #include "cleanpath/job/pipeline.hpp"
+#include "cleanpath/job/verdict.hpp"
 #include "cleanpath/robot/calibration.hpp"
 #include "cleanpath/preprocess/preprocess.hpp"
 #include "cleanpath/segment/segment.hpp"
@@ -210,10 +211,12 @@ int run_demo(const DemoArgs& a) {
   set.write("summary.txt", s);
   set.commit();
   print_gate_verdict(r, false);
+  std::string programs;
+  for (const std::string& d : programs_written(r, run_job, false)) programs += " " + d + "/";
   out(fmt::format("\noutputs in {}/: scan.ply scan.truth.json calib_pairs.csv calib.yaml filtered.ply align.json "
                   "aligned.ply slices.ply slices.csv unfolded.png plan.json trajectory.csv report.html preview.png "
                   "surface.ply{}\n",
-                  dir.string(), code == kExitOk ? " rapid/ krl/ urscript/ csv/" : ""));
+                  dir.string(), programs));
   return code;
 }
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <limits>
 #include <tuple>
@@ -158,6 +159,13 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   }
 
   for (const std::string& a : r.plan_advice) r.plan.notes.push_back(a);
+  if (r.robot && job.robot.turntable && job.turntable.coordinated)
+    for (const char* d : {"krl", "urscript"})
+      if (std::find(job.output.formats.begin(), job.output.formats.end(), d) != job.output.formats.end())
+        r.plan.notes.push_back(fmt::format("output: no {} program: a coordinated turntable needs {} (turntable.mode "
+                                           "indexed writes it)", d,
+                                           std::string(d) == "krl" ? "the controller's external-kinematics base (EK)"
+                                                                   : "an external axis URScript does not have"));
 
   t0 = Clock::now();
   const CoverageParams cp = coverage_params(job);
