@@ -207,17 +207,28 @@ void check_home(const RobotSetup& setup, const RobotModel& model) {
                      model.name));
 }
 
-/// The regions holding targets, in program order, with their first and last target.
+/// The regions holding targets, in program order, with their first and last target and the first
+/// and last REACHABLE one (the joints the cell's moves start and end at; the first and last when
+/// none is reachable: the gate refuses that program anyway).
 struct Span {
   std::size_t region, first, last;
+  std::size_t first_ok = 0, last_ok = 0;
 };
 std::vector<Span> region_spans(const RegionsResult& r) {
   std::vector<Span> out;
   const auto& ts = r.plan.path.targets;
   for (std::size_t reg = 0; reg < r.ranges.size(); ++reg) {
     Span s{reg, ts.size(), 0};
-    for (std::size_t i = 0; i < ts.size(); ++i)
-      if (ts[i].region == static_cast<int>(reg)) s.first = std::min(s.first, i), s.last = i;
+    bool ok = false;
+    for (std::size_t i = 0; i < ts.size(); ++i) {
+      if (ts[i].region != static_cast<int>(reg)) continue;
+      s.first = std::min(s.first, i), s.last = i;
+      if (i < r.reach.size() && r.reach[i].reachable) {
+        if (!ok) s.first_ok = i;
+        s.last_ok = i, ok = true;
+      }
+    }
+    if (!ok) s.first_ok = s.first, s.last_ok = s.last;
     if (s.first < ts.size()) out.push_back(s);
   }
   return out;
@@ -232,7 +243,7 @@ bool starts_from_home(const RegionsResult& r, const std::vector<Span>& spans, st
   const Span& b = spans[k];
   const bool turned = std::abs(std::remainder(r.turn_rad[b.region] - r.turn_rad[a.region], kTwoPi)) > 1e-9;
   if (!turntable && turned) return true;
-  return arm_configuration(model, r.reach[a.last].joints) != arm_configuration(model, r.reach[b.first].joints);
+  return arm_configuration(model, r.reach[a.last_ok].joints) != arm_configuration(model, r.reach[b.first_ok].joints);
 }
 
 }  // namespace
@@ -372,7 +383,7 @@ std::vector<JointMove> joint_moves(const RegionsResult& r, const RobotSetup& set
   const bool table = setup.turntable.enabled;
   std::vector<JointMove> moves;
   for (std::size_t k = 0; k < spans.size(); ++k) {
-    const std::size_t first = spans[k].first;
+    const std::size_t first = spans[k].first_ok;
     const double a_first = r.table_angle(first);
     const std::string name = fmt::format("region {}", spans[k].region + 1);
     if (k == 0) {
@@ -380,7 +391,7 @@ std::vector<JointMove> joint_moves(const RegionsResult& r, const RobotSetup& set
       moves.push_back({home, r.reach[first].joints, table ? 0.0 : a_first, a_first, false, "home -> " + name});
       continue;
     }
-    const std::size_t last = spans[k - 1].last;
+    const std::size_t last = spans[k - 1].last_ok;
     const double a_last = r.table_angle(last);
     const std::string prev = fmt::format("region {}", spans[k - 1].region + 1);
     if (starts_from_home(r, spans, k, table, model)) {
@@ -392,7 +403,7 @@ std::vector<JointMove> joint_moves(const RegionsResult& r, const RobotSetup& set
     }
   }
   if (!spans.empty()) {
-    const std::size_t last = spans.back().last;
+    const std::size_t last = spans.back().last_ok;
     moves.push_back({r.reach[last].joints, home, r.table_angle(last), r.table_angle(last), false,
                      fmt::format("region {} -> home", spans.back().region + 1)});
   }
