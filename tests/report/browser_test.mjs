@@ -242,7 +242,8 @@ try {
       detail: `focal point ${(1.5 + k / 10).toFixed(2)} mm from the surface (limit 1 mm)` })),
   };
   refusedPlan.turns = [{ routine: 'region_1', turn_deg: 0, turntable: false, instruction: 'Run region_1 (no turn).' },
-    { routine: 'region_2', turn_deg: 120, turntable: false, instruction: 'Turn the part by 120.00 deg about its axis, then run region_2.' }];
+    { routine: 'region_2', turn_deg: 120, turntable: false, instruction: 'Turn the part to 120.00 deg (mark at 0 deg), then run region_2.' }];
+  refusedPlan.cell = { description: 'the operator turns the part to 2 absolute angles (mark at 0 deg), the robot at home meanwhile; 3 home moves (8 s), 120 s between regions' };
   refusedPlan.notes = ['2 regions of 180.0 deg: the part is turned between them', 'laser pulse energy capped at 20 mJ'];
   writeFileSync(join(refusedDir, 'plan.json'), JSON.stringify(refusedPlan));
   execFileSync(cli, ['-q', 'report', join(refusedDir, 'plan.json'), '--no-preview']);
@@ -256,8 +257,10 @@ try {
   check(/p2_545 standoff: focal point 1\.50 mm from the surface \(limit 1 mm\)/.test(refused.text) &&
     refused.text.includes('p2_556') && !refused.text.includes('p2_557') && /3 more in plan\.json/.test(refused.text),
     'the banner lists 12 violations by target name, value and limit, then "3 more in plan.json"', refused.text);
-  check(refused.text.includes('Turn the part by 120.00 deg about its axis, then run region_2.') &&
+  check(refused.text.includes('Turn the part to 120.00 deg (mark at 0 deg), then run region_2.') &&
     refused.text.includes('laser pulse energy capped at 20 mJ'), 'the banner lists the part turns and the notes', refused.text);
+  check(refused.text.includes('the operator turns the part to 2 absolute angles (mark at 0 deg), the robot at home meanwhile'),
+    'the banner says how the cell runs the program (plan.cell)', refused.text);
 
   // A plan with nothing optional (no layers, metrics, stages, job, robot; no surface.ply) opens too.
   const bare = join(work, 'bare');

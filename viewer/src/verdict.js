@@ -2,7 +2,7 @@
 // gate failed, no program written, exit 3) or FORCED (amber: programs written with --force although
 // the gate failed); then the violations by their program target names (p<routine>_<n>, as RAPID
 // declares them), the part turns between regions and the plan's notes. From plan.json alone:
-// `verdict`, `programs`, `safety`, `turns`, `notes` (docs/plan-schema.md). Plans without a
+// `verdict`, `programs`, `safety`, `cell`, `turns`, `notes` (docs/plan-schema.md). Plans without a
 // `verdict` (older versions) fall back on safety.ok; plans without either say so.
 
 export const MAX_VIOLATIONS_SHOWN = 12;
@@ -71,6 +71,10 @@ export function renderVerdict(plan, box) {
   if (violations.length > MAX_VIOLATIONS_SHOWN)
     vItems.push(el('li', 'more', `${violations.length - MAX_VIOLATIONS_SHOWN} more in plan.json`));
   list(`Violations (${violations.length})`, vItems, 'verdict-violations');
+
+  // How the cell runs it: who turns the part (operator, indexed or coordinated turntable), home moves.
+  if (plan.cell && typeof plan.cell.description === 'string' && plan.cell.description)
+    list('Cell', [el('li', '', plan.cell.description)], 'verdict-cell');
 
   const turns = Array.isArray(plan.turns) ? plan.turns : [];
   if (turns.length > 1 || turns.some((t) => Math.abs(t.turn_deg ?? 0) > 1e-9))
