@@ -178,7 +178,10 @@ TouchUpResult add_touch_up(Plan& plan, const std::vector<TouchUpSpot>& spots, co
       block.push_back(up);
       const Target down = lift(stations.front(), pp.approach_mm, TargetKind::approach, travel);
       {
-        const double b = region_begin;
+        // Wrapped about the region's middle: the region's last target (a retract) may lie a little
+        // before its begin, and wrapped from the begin it went a whole turn round the part (issue 18).
+        const AzimuthRange& rg = regions[static_cast<std::size_t>(g)];
+        const double b = rg.full() ? region_begin : region_begin + 0.5 * (rg.end - rg.begin) - std::numbers::pi;
         double th0 = plan_detail::wrap_from(std::atan2(cur.focus.y(), cur.focus.x()), b);
         double th1 = plan_detail::wrap_from(std::atan2(stations.front().focus.y(), stations.front().focus.x()), b);
         if (regions[static_cast<std::size_t>(g)].full()) th1 = th0 + std::remainder(th1 - th0, kTwoPi);
