@@ -29,6 +29,11 @@ int run_job(const JobArgs& a) {
     const std::filesystem::path abs = std::filesystem::absolute(job.robot.calibration_source, ec);
     if (!ec) job.robot.calibration_source = abs.lexically_normal().string();
   }
+  if (job.robot.placement) {  // the same for robot.placement
+    std::error_code ec;
+    const std::filesystem::path abs = std::filesystem::absolute(job.robot.placement_source, ec);
+    if (!ec) job.robot.placement_source = abs.lexically_normal().string();
+  }
   out(job_to_yaml(job));
   return kExitOk;
 }

@@ -73,6 +73,7 @@ std::string metrics_text(const JobResult& r) {
                    "efficiency", m.efficiency_m2_per_h, m.laser_on_rate_m2_per_h, m.ideal_area_rate_m2_per_h,
                    100 * m.utilisation);
   for (const std::string& a : r.plan_advice) s += fmt::format("{:<16}{}\n", "advice", a);
+  if (!r.nominal_placement.empty()) s += fmt::format("{:<16}{}\n", "robot frame", not_calibrated_line(r.nominal_placement));
   s += fmt::format("{:<16}{}\n", "safety", r.safety.summary());
   return s;
 }
@@ -85,6 +86,7 @@ std::string metrics_text(const JobResult& r) {
 std::vector<std::string> program_header(const JobResult& r, const JobConfig& job, bool timestamp,
                                         const std::vector<std::string>& target_names) {
   std::vector<std::string> header = {fmt::format("cleanpath {}", CLEANPATH_VERSION)};
+  if (!r.nominal_placement.empty()) header.push_back(not_calibrated_line(r.nominal_placement));  // robot.placement
   if (!job.source.empty()) header.push_back(fmt::format("job file: {}", job.source.string()));
   const auto changed = job_changes(job);
   if (changed.empty()) header.push_back("job: defaults");
@@ -207,6 +209,7 @@ int run_plan(const PlanArgs& a) {
   if (a.outdir.empty()) fail("plan: -o OUTDIR is required");
   JobConfig job = load_job(a.job);
   validate(effective_plan_params(job));
+  check_robot_frame(job);
   check_calibration_limit(job);  // before the scan is read (run_pipeline checks it again)
   // Locked, and nothing in the way of the outputs, before any work (held until after the commit).
   std::vector<InputFile> inputs = job_inputs(a.job, job);

@@ -103,6 +103,7 @@ inline std::vector<InputFile> job_inputs(const JobCli& cli, const JobConfig& job
   if (!cli.file.empty()) in.push_back({cli.file, "job file"});
   if (!job.robot.calibration_source.empty() && job.robot.calibration_source != "inline")
     in.push_back({job.robot.calibration_source, "calibration file"});
+  if (job.robot.placement) in.push_back({job.robot.placement_source, "placement file"});
   return in;
 }
 

@@ -17,6 +17,7 @@
 #include "cleanpath/core/yaml_keys.hpp"
 #include "cleanpath/post/program.hpp"
 #include "cleanpath/robot/calibration.hpp"
+#include "cleanpath/robot/placement.hpp"
 #include "cleanpath/robot/kinematics.hpp"
 
 namespace cleanpath {
@@ -462,6 +463,23 @@ const std::vector<KeyDef>& keys() {
              s += fmt::format("{}{}", r + col ? ", " : "", j.robot.scan_to_robot->matrix()(r, col));
          return s + "]";
        }},
+      {"robot.placement", "a nominal part placement: a placement.yaml from `cleanpath place` (its part_to_robot, mm), planned "
+       "when robot.calibration is null (setting both is an error); every program header, plan.json and the report then say "
+       "NOT CALIBRATED; null: none",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         j.robot.placement.reset();
+         j.robot.placement_source.clear();
+         if (n.IsNull()) return;
+         std::filesystem::path f = as_string(n, c);
+         if (f.is_relative() && c.origin != "--set") f = std::filesystem::path(c.origin).parent_path() / f;
+         try {
+           j.robot.placement = read_placement_file(f);
+         } catch (const Error& e) {
+           c.bad(fmt::format("{}: {}", e.file(), e.message()));  // the job file and key, then the placement file
+         }
+         j.robot.placement_source = f.string();
+       },
+       [](const JobConfig& j) { return j.robot.placement ? quoted(j.robot.placement_source) : std::string("null"); }},
       {"robot.max_joint_step_deg",
        "largest joint change between consecutive targets (degrees); a larger step goes on a laser-off move where one "
        "can take it, the safety gate refuses one on a laser-on move; [0.1, 360] degrees",

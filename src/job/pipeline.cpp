@@ -63,9 +63,22 @@ void check_calibration_limit(const JobConfig& job) {
                             rms, limit, job.source.empty() ? "" : fmt::format(" (job {})", job.source.string())));
 }
 
+void check_robot_frame(const JobConfig& job) {
+  if (job.robot.scan_to_robot && job.robot.placement)
+    throw Error(job.source.empty() ? std::filesystem::path(job.robot.placement_source) : job.source,
+                fmt::format("robot.calibration ({}) and robot.placement ({}) are both set: a calibrated cell needs no "
+                            "nominal placement; set one of them to null",
+                            job.robot.calibration_source, job.robot.placement_source));
+}
+
+std::string not_calibrated_line(const std::string& placement_source) {
+  return fmt::format("NOT CALIBRATED: nominal placement from {}", placement_source);
+}
+
 JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name) {
   using Clock = std::chrono::steady_clock;
   // Every parameter first: a bad value stops before any work.
+  check_robot_frame(job);
   check_calibration_limit(job);
   validate(job.preprocess);
   validate(job.outer_skin);
@@ -148,12 +161,25 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
 
   r.robot_setup = robot_setup(job, r.frame);
   r.part_to_robot = r.robot_setup.part_to_robot;
-  if (job.robot.scan_to_robot) {
+  if (job.robot.scan_to_robot || job.robot.placement) {
     t0 = Clock::now();
+    const std::vector<Target> unsplit = r.plan.path.targets;  // the plan without regions, for the advice
     RegionsResult reg = plan_regions(r.plan.points, r.part, *r.index, r.slices, plan_params, r.robot_setup);
     r.plan = reg.plan;
     r.robot = std::move(reg);
+    // Unreachable targets: which small move of the part would reach them (screened, issue 18).
+    if (r.robot->reachable_fraction < 1.0) {
+      r.placement_advice = advise_placement(unsplit, r.robot_setup, plan_params.approach_mm);
+      r.plan_advice.push_back(r.placement_advice ? r.placement_advice->text
+                                                 : std::string("placement: no move of the part by up to 600 mm closer or "
+                                                               "farther and 400 mm up or down reaches every target; "
+                                                               "`cleanpath place` searches the whole cell"));
+    }
     r.stages.push_back({"robot", r.plan.path.targets.size(), r.robot->ranges.size(), since(t0)});
+    if (!job.robot.scan_to_robot) {
+      r.nominal_placement = job.robot.placement_source;
+      r.plan.notes.push_back(not_calibrated_line(r.nominal_placement));
+    }
   }
 
   for (const std::string& a : r.plan_advice) r.plan.notes.push_back(a);
@@ -326,6 +352,7 @@ RobotSetup robot_setup(const JobConfig& job, const Frame& frame) {
   RobotSetup s;
   s.model = job.robot.model;
   if (job.robot.scan_to_robot) s.part_to_robot = *job.robot.scan_to_robot * frame.scan_to_part.inverse();
+  else if (job.robot.placement) s.part_to_robot = *job.robot.placement;  // nominal (scan_to_robot = it * scan_to_part)
   const ToolData t = tool_data(job);
   s.flange_to_tcp = Eigen::Isometry3d::Identity();
   s.flange_to_tcp.translation() = t.tcp_mm;

@@ -199,6 +199,17 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                   {"base_to_wobj", mat4(r.part_to_robot)},
                   {"regions", regions},
                   {"calibration", job.robot.calibration_source}};
+    if (!r.nominal_placement.empty()) {  // robot.placement: a nominal cell (issue 18)
+      j["robot"]["calibrated"] = false;
+      j["robot"]["placement"] = r.nominal_placement;
+      j["robot"]["not_calibrated"] = not_calibrated_line(r.nominal_placement);
+    }
+  }
+  if (r.placement_advice) {
+    const PlacementAdvice& a = *r.placement_advice;
+    j["placement_advice"] = {{"closer_mm", a.closer_mm},     {"up_mm", a.up_mm},     {"distance_mm", a.distance_mm},
+                             {"height_mm", a.height_mm},     {"regions", a.regions}, {"part_to_robot", mat4(a.part_to_robot)},
+                             {"text", a.text}};
   }
   // The verdict and what the operator reads first (job/verdict.hpp).
   const std::vector<std::string> names = program_target_names(r);
@@ -251,7 +262,7 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                                 "judged against the fitted surface model{}",
                                 cv.unmeasured_targets,
                                 job.plan.unscanned == UnscannedPolicy::revolve ? " (plan.unscanned = revolve)" : ""));
-  if (!job.robot.scan_to_robot) notes.push_back("no robot.calibration: reachability not checked and no robot program written");
+  if (!job.robot.scan_to_robot && !job.robot.placement) notes.push_back("no robot.calibration: reachability not checked and no robot program written");
   j["notes"] = notes;
   json jobj = json::object();
   for (const auto& [k, v] : job_values(job)) jobj[k] = job_value(v);

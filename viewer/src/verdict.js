@@ -47,6 +47,8 @@ export function renderVerdict(plan, box) {
   head.append(el('strong', 'verdict-word', { pass: 'PASS', refused: 'REFUSED', forced: 'FORCED', unknown: 'NO VERDICT' }[verdict]),
     el('span', 'verdict-text', headline(plan, verdict)));
   box.append(head);
+  // robot.placement (issue 18): a nominal cell, not a measured one.
+  if (plan.robot && plan.robot.not_calibrated) box.append(el('div', 'verdict-uncalibrated', String(plan.robot.not_calibrated)));
 
   const cols = el('div', 'verdict-cols');
   const list = (title, items, id) => {

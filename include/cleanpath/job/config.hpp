@@ -31,6 +31,10 @@ struct RobotConfig {
   std::optional<Eigen::Isometry3d> scan_to_robot;  ///< robot.calibration (file or inline 4x4); none: no robot stage
   std::string calibration_source;                  ///< the file, or "inline"
   std::optional<double> calibration_rms_mm;        ///< the RMS the calib.yaml recorded (none: inline or an old file)
+  /// robot.placement: a placement.yaml from `cleanpath place` (its part_to_robot): a nominal cell,
+  /// planned when robot.calibration is null (both set: an error), every output marked NOT CALIBRATED.
+  std::optional<Eigen::Isometry3d> placement;
+  std::string placement_source;  ///< the placement file
   double max_joint_step_deg = 30;
   double roll_step_deg = 180;
   int regions = 0;      ///< 0 = as few as reach allows

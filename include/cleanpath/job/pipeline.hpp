@@ -17,6 +17,7 @@
 #include "cleanpath/plan/touch_up.hpp"
 #include "cleanpath/preprocess/neighbours.hpp"
 #include "cleanpath/preprocess/preprocess.hpp"
+#include "cleanpath/robot/placement.hpp"
 #include "cleanpath/robot/regions.hpp"
 #include "cleanpath/segment/layers.hpp"
 #include "cleanpath/segment/segment.hpp"
@@ -56,7 +57,12 @@ struct JobResult {
   Plan plan;
   Eigen::Isometry3d part_to_robot = Eigen::Isometry3d::Identity();  ///< identity until calibration
   RobotSetup robot_setup;
-  std::optional<RegionsResult> robot;  ///< with a calibration: regions, reachability (plan is robot->plan)
+  std::optional<RegionsResult> robot;  ///< with a calibration (or a placement): regions, reachability (plan is robot->plan)
+  /// robot.placement: the placement file the robot frame came from (empty: a calibration or none);
+  /// then NOT CALIBRATED stands in the notes, plan.json, the report and every program header.
+  std::string nominal_placement;
+  /// When targets are unreachable: the small move of the part that would reach them (screened).
+  std::optional<PlacementAdvice> placement_advice;
   CoverageResult coverage;
   std::vector<double> layer_coverage;  ///< per layer (by height): covered share of its measured model area
   double apex_coverage = 0;            ///< the same for the top 5 % of the part's height
@@ -97,6 +103,11 @@ PlanParams effective_plan_params(const JobConfig& job);
 /// safety.max_calibration_rms_mm: an Error naming the calibration file, its RMS and the limit. A
 /// file recording no RMS (hand-written, older) and an inline matrix pass unchecked.
 void check_calibration_limit(const JobConfig& job);
+
+/// Refuses a job setting both robot.calibration and robot.placement (an Error naming both keys).
+void check_robot_frame(const JobConfig& job);
+/// "NOT CALIBRATED: nominal placement from FILE" (program headers, notes).
+std::string not_calibrated_line(const std::string& placement_source);
 
 /// Refuses a cloud whose extent (the largest side of its axis-aligned bounding box) is below
 /// limits.min_mm or (with check_max) above limits.max_mm: an Error naming `name`, the extent, the

@@ -1,0 +1,2 @@
+robot:
+  placement: no_such_placement.yaml

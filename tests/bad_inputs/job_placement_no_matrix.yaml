@@ -1,0 +1,2 @@
+robot:
+  placement: placement_no_matrix.yaml

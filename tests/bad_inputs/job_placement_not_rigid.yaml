@@ -1,0 +1,2 @@
+robot:
+  placement: placement_not_rigid.yaml

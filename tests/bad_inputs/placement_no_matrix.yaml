@@ -1,0 +1,2 @@
+distance_mm: 1900
+height_mm: 25
