@@ -17,7 +17,7 @@ endif()
 
 # One GoogleTest executable per tests/<stage>/test_*.cpp, mirroring the stages; one ctest test per
 # gtest test, except the files listed here (run whole, see below).
-set(CLEANPATH_ONE_PROCESS_TESTS plan_test_plan)
+set(CLEANPATH_ONE_PROCESS_TESTS plan_test_plan robot_test_placement)
 file(GLOB_RECURSE CLEANPATH_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp")
 list(FILTER CLEANPATH_TEST_SOURCES EXCLUDE REGEX "/support/")  # the helper library, not a test
 foreach(src IN LISTS CLEANPATH_TEST_SOURCES)

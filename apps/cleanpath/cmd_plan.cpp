@@ -150,6 +150,9 @@ int stage_plan_outputs(const JobResult& r, const JobConfig& job, OutputSet& out,
     prog->laser_signal = job.output.laser_signal;
     if (verdict == Verdict::forced)
       prog->warning = fmt::format("WARNING: FORCED past a failed safety gate ({}); see plan.json", r.safety.summary());
+    // robot.placement: a nominal cell; every file of every dialect says so (Program::warning).
+    if (!r.nominal_placement.empty())
+      prog->warning += (prog->warning.empty() ? "" : "; ") + not_calibrated_line(r.nominal_placement);
     check_target_names(r, *prog);
   }
   std::vector<std::pair<std::string, std::vector<PostFile>>> programs;

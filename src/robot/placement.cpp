@@ -571,19 +571,23 @@ std::optional<PlacementAdvice> advise_placement(const std::vector<Target>& targe
     const auto kb = std::make_tuple(size(moves[b]), -std::floor(std::min(margin_score(moves[b].min_j5_deg, moves[b].min_limit_margin_deg), kMarginCapDeg)), b);
     return ka < kb;
   });
-  constexpr std::size_t kPathScreened = 8;
+  constexpr std::size_t kPathScreened = 12;
   if (order.size() > kPathScreened) order.resize(kPathScreened);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i)
       take_path_screen(moves[order[i]], targets, setup, model, setup.regions > 0 ? setup.regions : moves[order[i]].screen.regions,
                        max_regions);
   });
+  // The smallest that keeps the joints kAdviceMarginDeg from their limits (the region plan's own arcs
+  // reach a little beyond the unsplit rings' region split), else the smallest.
+  constexpr double kAdviceMarginDeg = 3;
   std::optional<std::size_t> best;
-  for (std::size_t i : order) {  // (in the order of the move's size)
+  const auto advice_key = [&](std::size_t i) {
+    return std::make_tuple(moves[i].min_limit_margin_deg < kAdviceMarginDeg, size(moves[i]), moves[i].regions, i);
+  };
+  for (std::size_t i : order) {
     if (!moves[i].full_reach()) continue;
-    if (!best || size(moves[i]) < size(moves[*best]) ||
-        (size(moves[i]) == size(moves[*best]) && moves[i].regions < moves[*best].regions))
-      best = i;
+    if (!best || advice_key(i) < advice_key(*best)) best = i;
   }
   if (!best) return std::nullopt;
   const PlacementCandidate& m = moves[*best];
