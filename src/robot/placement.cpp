@@ -480,6 +480,7 @@ PlacementResult search_placement(const PlacementInputs& in, const RobotSetup& ba
   for (const auto* c : ranked()) cands.push_back(*c);
   int verified = 0, verified_full = 0;
   for (std::size_t i = 0; i < cands.size() && verified < 2 * params.verify_top; ++i) {
+    // At least verify_top, and on until one reaches everything with the margin (at most twice as many).
     if (verified >= params.verify_top && verified_full > 0) break;
     PlacementCandidate& c = cands[i];
     if (c.level != PlacementLevel::path_screen) break;  // (ranked: the path-screened come first)
@@ -510,7 +511,7 @@ PlacementResult search_placement(const PlacementInputs& in, const RobotSetup& ba
     c.cycle_manual_s = c.robot_cycle_s + moves + changes * params.turn_time_s;
     c.cycle_turntable_s = c.robot_cycle_s + moves + changes * params.turntable_turn_s;
     if (c.full_reach()) {
-      ++verified_full;
+      if (c.min_limit_margin_deg >= params.min_margin_deg) ++verified_full;
     } else {
       result.notes.push_back(fmt::format(
           "d {:.0f} mm, z0 {:.0f} mm, psi {:.1f} deg passed the path screen with {} regions, but the region planner "
