@@ -73,11 +73,11 @@ int run_place(PlaceArgs a) {
 
   std::string s = fmt::format(
       "place           {} placements screened on {} of {} targets, {} path-screened, {} verified with the region planner, {:.1f} s\n"
-      "                robot {}, tool {}, ranked: full reach, fewest regions, margin, cycle ({})\n",
+      "                robot {}, tool {}, ranked: full reach, a {} deg limit margin, fewest regions, margins, cycle ({})\n",
       res.screened, res.sampled_targets, r.plan.path.targets.size(), res.path_screened,
       std::count_if(res.candidates.begin(), res.candidates.end(), [](const auto& c) { return c.verified(); }), res.seconds,
       base.model,
-      job.tool.tcp_mm ? "tool.tcp" : fmt::format("mount tilt {} deg", job.tool.mount_tilt_deg),
+      job.tool.tcp_mm ? "tool.tcp" : fmt::format("mount tilt {} deg", job.tool.mount_tilt_deg), p.min_margin_deg,
       job.robot.turntable ? fmt::format("turntable, {} s a turn", p.turntable_turn_s)
                           : fmt::format("manual turns, robot.turn_time_s {} s", p.turn_time_s));
   s += "  #  dist_mm  z0_mm psi_deg   az  reg    reach    |J5| margin  jumps     cycle_s  (jumps: laser-on; cycle: manual/turntable)\n";
