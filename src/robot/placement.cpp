@@ -514,10 +514,12 @@ PlacementResult search_placement(const PlacementInputs& in, const RobotSetup& ba
       if (c.min_limit_margin_deg >= params.min_margin_deg) ++verified_full;
     } else {
       result.notes.push_back(fmt::format(
-          "d {:.0f} mm, z0 {:.0f} mm, psi {:.1f} deg passed the path screen with {} regions, but the region planner "
-          "reaches {:.2f} % ({} laser-on jumps) with {}",
-          c.placement.distance_mm, c.placement.height_mm, c.placement.psi_deg, screened_regions, 100 * c.reachable_fraction,
-          c.laser_on_jumps, c.regions));
+          "d {:.0f} mm, z0 {:.0f} mm, psi {:.1f} deg: {}; the region planner reaches {:.2f} % ({} laser-on jumps) with {} "
+          "regions",
+          c.placement.distance_mm, c.placement.height_mm, c.placement.psi_deg,
+          screened_regions > 0 ? fmt::format("the path screen passed {} regions", screened_regions)
+                               : std::string("the path screen passed no region count (the best left)"),
+          100 * c.reachable_fraction, c.laser_on_jumps, c.regions));
       c.regions = c.full_reach() ? c.regions : 0;
     }
   }
