@@ -25,33 +25,42 @@
 // Each screened target is screened a second time lifted by plan.approach_mm along its tool axis (the
 // head moved back from the part, as the approach, the retract and the touch-up pass's transits move
 // it): a placement at the very edge of the reach, which cleans every ring but fails those laser-off
-// moves, does not pass. The per-target screen is optimistic: it checks no joint step between targets. On the demo cell it
+// moves, does not pass.
+//
+// The per-target screen is optimistic: it checks no joint step between targets. On the demo cell it
 // passes 2 regions at 2.0 m where the region planner needs 9: the arcs of few wide regions cannot be
 // followed without a wrist flip (a 160-190 deg J4/J6 jump) on a laser-on move. So the best
 // placements of the per-target screen (the best turn psi of each (distance, height), at most
 // path_screen_top of them) are path-screened: the reachability programme itself (solve_path, with
 // its joint-step and laser-on jump checks) on the unsplit plan's targets split by region, each
 // region's targets in path order, a move bridging targets of other regions counted laser-off (the
-// region plan makes it a transition), for n from the per-target count up until one reaches every
-// target with no laser-on jump. The steps are then halved around the best and the new
-// placements screened both ways; finally the best verify_top are planned for real with
-// plan_regions (its own arcs and transitions), which is what the figures of placement.yaml say.
+// region plan makes it a transition), the count chosen as plan_regions chooses it (from the
+// per-target count up: the first with every target reachable and no jump, else the best). The steps
+// are then halved around the best and the new placements screened both ways; finally at least
+// verify_top of the best (on until one keeps min_margin_deg, at most twice as many) are planned for
+// real with plan_regions (its own arcs and transitions, the job's robot.regions), which is what
+// `cleanpath place` reports. The path screen still misses the region plan's arc ends (a path-screened
+// 3 can need 4) and nothing here sees the touch-up pass, so `cleanpath place` plans the whole job with
+// the best verified candidates and writes the first that reaches every target.
 //
-// Ranking (verified candidates first, then path-screened, then per-target-screened): full reach (every
-// target reachable, no joint jump on a laser-on move), then a joint-limit margin of at least
-// min_margin_deg (a nominal cell is never exact), then fewest regions, then the margin score min(min |J5|, min limit
-// margin) in whole degrees capped at 30 deg (beyond that more margin buys nothing), then the
-// shortest cell cycle: the plan's robot cycle plus, per region change, the move between regions at
-// travel speed and the part's turn (turn_time_s: a manual turn by an operator ~120 s; with a
-// turntable, robot.turntable, the turntable's turn, turntable_turn_s, default 15 s). Both cycle
-// figures are kept, so the output says what a turntable would save.
+// Ranking (verified candidates first, then path-screened, then per-target-screened): full reach
+// (every target reachable, no joint jump on a laser-on move), then a joint-limit margin of at least
+// min_margin_deg (a nominal cell is never exact), then fewest regions, then the margin score
+// min(min |J5|, min limit margin) in whole degrees capped at 30 deg (beyond that more margin buys
+// nothing), then the shortest cell cycle: the plan's robot cycle plus, per region change, the move
+// between regions at travel speed and the part's turn (turn_time_s: a manual turn by an operator
+// ~120 s; with a turntable, robot.turntable, the turntable's turn, turntable_turn_s, default 15 s).
+// Both cycle figures are kept, so the output says what a turntable would save.
 //
 // Limits: the axis stays vertical (no tilted placement); the azimuth a is searched only over the
 // given list (default 0: the IRB 6700's J1 turns +-170 deg, so an azimuth matters only near that
-// limit); no collision model of the cell (the part's stand, fences), only the robot's reach; a
-// placement is judged for the given tool (tool.tcp / tool.mount_tilt_deg change everything).
-// Deterministic: every candidate is evaluated independently and the results ranked by a total
-// order, so the same input gives the same result whatever the thread count.
+// limit); the grid is coarse (100 mm, 90 deg, refined twice by halves around the best 3) and the
+// screens are heuristics, so the result is a good placement, not provably the best one; a
+// joint-limit margin under min_margin_deg is written when nothing searched keeps it (the one-sided
+// test scan: 1.4 deg); no collision model of the cell (the part's stand, fences), only the robot's
+// reach; a placement is judged for the given tool (tool.tcp / tool.mount_tilt_deg change
+// everything). Deterministic: every candidate is evaluated independently and the results ranked by
+// a total order, so the same input gives the same result whatever the thread count.
 #include <Eigen/Geometry>
 
 #include <filesystem>
