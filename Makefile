@@ -28,10 +28,10 @@ test: build
 # build/asan; the same build holds the libFuzzer targets), less ASAN_SKIP: end-to-end accuracy,
 # determinism and signal-timing tests of 10-40 s each in release (5x that under ASan) whose code
 # paths lighter tests run under ASan too (PlanCli, PlanOutputs.Forced..., UnscannedCli.Skip...,
-# GateJointStep.TiltedHead..., PlanOffThePart, the plan/segment/align unit tests), and the
+# GateJointStep.TiltedHead..., PlanOffThePart, the plan/segment/align unit tests; PlaceCli for robot.test_placement), and the
 # viewer's browser test (JavaScript: nothing for ASan to see). They all run in `make test`.
 # `make test-asan ASAN_SKIP=` runs everything (about 15 min on 2 cores).
-ASAN_SKIP ?= ^cli\.Demo\.(Writes|Same|Plans|Failing)|^align\.AlignFormula\.|^align\.AlignSynth\.|^align\.AlignReal\.|^align\.AlignOutput\.SameRim|^verify\.Shapes/TrueCoverage\.|^verify\.DenseScans\.|^cli\.PlanOutputs\.(ADialect|ARefused|ProgramHeaders)|^reliability\.AtomicOutputs\.(PlanInterrupted|DemoInterrupted)|^reliability\.OutputSets\.DemoInterrupted|^cli\.UnscannedCli\.Refuse|^cli\.CompareLayeringCli\.|^reliability\.OutputSets\.(AWriteError|ASecondConcurrent)|^verify\.GateJointStep\.TheSameCellWithTooFew|^cli\.PlanCli\.ACalibrationOverTheRms|^report\.browser$
+ASAN_SKIP ?= ^cli\.Demo\.(Writes|Same|Plans|Failing)|^align\.AlignFormula\.|^align\.AlignSynth\.|^align\.AlignReal\.|^align\.AlignOutput\.SameRim|^verify\.Shapes/TrueCoverage\.|^verify\.DenseScans\.|^cli\.PlanOutputs\.(ADialect|ARefused|ProgramHeaders)|^reliability\.AtomicOutputs\.(PlanInterrupted|DemoInterrupted)|^reliability\.OutputSets\.DemoInterrupted|^cli\.UnscannedCli\.Refuse|^cli\.CompareLayeringCli\.|^reliability\.OutputSets\.(AWriteError|ASecondConcurrent)|^verify\.GateJointStep\.TheSameCellWithTooFew|^cli\.PlanCli\.ACalibrationOverTheRms|^robot\.test_placement$|^report\.browser$
 asan-build:
 	@scripts/install-deps --asan
 	@cmake --preset asan > /dev/null

@@ -14,6 +14,7 @@
 #include "../support/test_support.hpp"
 #include "cleanpath/cloud/synth.hpp"
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/parallel.hpp"
 #include "cleanpath/job/pipeline.hpp"
 #include "cleanpath/robot/placement.hpp"
 
@@ -185,6 +186,34 @@ TEST(Placement, TheSearchedPlacementReachesEveryTargetWhenPlanned) {
   bool marked = false;
   for (const std::string& n : planned.plan.notes) marked = marked || n == "NOT CALIBRATED: nominal placement from " + f.string();
   EXPECT_TRUE(marked);
+}
+
+TEST(Placement, TheSearchGivesTheSameResultWhateverTheThreadCount) {
+  const JobResult& r = unplaced();
+  PlacementInputs in;
+  in.plan = &r.plan;
+  in.part = &r.part;
+  in.index = r.index.get();
+  in.slices = &r.slices;
+  in.plan_params = effective_plan_params(demo_job());
+  in.plan_params.model = r.model.get();
+  PlacementParams p;
+  p.distance_min_mm = 2000, p.distance_max_mm = 2400, p.distance_step_mm = 200;
+  p.height_min_mm = 0, p.height_max_mm = 200, p.height_step_mm = 200;
+  p.refine_rounds = 1, p.refine_seeds = 1, p.path_screen_top = 3, p.verify_top = 1;
+  const RobotSetup setup = robot_setup(demo_job(), r.frame);
+  const auto run = [&](int threads) {
+    set_thread_count(threads);
+    PlacementResult res = search_placement(in, setup, p);
+    set_thread_count(0);
+    std::string s;
+    for (const PlacementCandidate& c : res.candidates) s += placement_to_yaml(c, p, setup.model);
+    return std::make_pair(res.screened, s);
+  };
+  const auto one = run(1), four = run(4);
+  EXPECT_EQ(one.first, four.first);
+  EXPECT_EQ(one.second, four.second);
+  EXPECT_GT(one.second.size(), 0u);
 }
 
 TEST(Placement, BadPlacementFilesAreOneErrorNamingTheFile) {
