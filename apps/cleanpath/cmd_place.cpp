@@ -13,6 +13,7 @@
 #include "cleanpath/core/file.hpp"
 #include "cleanpath/core/log.hpp"
 #include "cleanpath/job/pipeline.hpp"
+#include "cleanpath/verify/validation.hpp"
 #include "cleanpath/robot/placement.hpp"
 #include "command.hpp"
 
@@ -100,6 +101,22 @@ int run_place(PlaceArgs a) {
     const JobResult pr = naming_file(a.scan, [&] { return run_pipeline(scan, check, a.scan); });
     if (!pr.robot) continue;
     const RegionsResult& rb = *pr.robot;
+    // The robot's part of the safety gate must pass too: no target out of reach, limits, joint
+    // steps or workspace, and every joint move of the cell (home, region changes) clear of the part.
+    std::string robot_failure;
+    for (const Violation& v : pr.safety.violations)
+      if (v.check == "reach" || v.check == "limits" || v.check == "joint_step" || v.check == "workspace") {
+        robot_failure = fmt::format("target {} {}: {}", v.target, v.check, v.detail);
+        break;
+      }
+    for (const std::string& f : pr.safety.plan_failures)
+      if (robot_failure.empty() && f.rfind("joint move ", 0) == 0) robot_failure = f;
+    if (!robot_failure.empty() && rb.reachable_fraction >= 1.0 && rb.laser_on_jumps == 0) {
+      s += fmt::format("note            d {:.0f} mm, z0 {:.0f} mm, psi {:.1f} deg: the safety gate refuses the cell ({}); next "
+                       "candidate\n",
+                       c.placement.distance_mm, c.placement.height_mm, c.placement.psi_deg, robot_failure);
+      continue;
+    }
     if (rb.reachable_fraction < 1.0 || rb.laser_on_jumps > 0) {
       s += fmt::format("note            d {:.0f} mm, z0 {:.0f} mm, psi {:.1f} deg: the whole plan (touch-up included) reaches "
                        "{:.2f} % with {} laser-on jumps; next candidate\n",
@@ -118,6 +135,11 @@ int run_place(PlaceArgs a) {
     w.robot_cycle_s = pr.plan.metrics.cycle_time_s;
     w.cycle_manual_s = pr.plan.metrics.cell_cycle_time_s;
     w.cycle_turntable_s = w.cycle_manual_s - changes * (p.turn_time_s - p.turntable_turn_s);
+    if (job.robot.turntable) {
+      // Planned with the turntable: its cycle is the plan's own (robot/regions.hpp cell_moves).
+      w.cycle_turntable_s = pr.plan.metrics.cell_cycle_time_s;
+      w.cycle_manual_s = w.cycle_turntable_s + changes * (p.turn_time_s - p.turntable_turn_s);
+    }
     chosen = w;
     break;
   }
