@@ -61,6 +61,7 @@ const Register reg{{"compare-layering", "Paper, adaptive and focus height layers
                       auto a = std::make_shared<CompareArgs>();
                       app.add_option("SCAN", a->scan, "Scan file")->required();
                       add_job_options(app, a->job);
+                      add_axis_option(app, a->job);
                       add_read_options(app, a->read);
                       app.add_flag("--json", a->json, "Print JSON");
                       return RunFn([a] { return run_compare(*a); });

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <utility>
 #include <numbers>
 
 #include "cleanpath/align/align.hpp"
@@ -19,6 +20,7 @@
 #include "cleanpath/segment/segment.hpp"
 #include "cleanpath/segment/slices_io.hpp"
 #include "command.hpp"
+#include "console.hpp"
 
 namespace cleanpath::cli {
 namespace {
@@ -65,19 +67,21 @@ int run_demo(const DemoArgs& a) {
   const OutputFolder folder(dir, names, job_inputs(a.job, job));
   OutputSet set(dir);
   std::string s;
+  StageConsole console;  // each line printed (and flushed) as its step ends
   auto say = [&](const std::string& line) {
-    out(line + "\n");
+    console.line(line);
     s += line + "\n";
   };
   // A stage line with its run time: the time goes to the console, and into summary.txt only with
   // timestamps on (--no-timestamp promises byte-identical reruns).
   auto say_timed = [&](const std::string& line, double seconds) {
-    const std::string timed = fmt::format("{}  {:.2f} s", line, seconds);
-    out(timed + "\n");
+    const std::string timed = fmt::format("{}  {:>6.2f} s", line, seconds);
+    console.line(timed);
     s += (a.timestamp ? timed : line) + "\n";
   };
 
   // 1. Scan (the scanner simulator stands in for a real scanner).
+  console.begin("scan");
   auto t0 = std::chrono::steady_clock::now();
   const SynthParams sp = sample_radome(a);
   const SynthResult scan = synth_radome(sp);
@@ -129,9 +133,15 @@ int run_demo(const DemoArgs& a) {
   }
 
   // 3. The job: preprocess (2.1.2), align (2.1.3), segment (2.2), plan (2.3), robot, verify.
-  const JobResult r = run_pipeline(scan.cloud, run_job, "scan.ply");
-  for (const auto& st : r.stages)
-    say_timed(fmt::format("{:<16}{:>9} -> {:>9}", st.name, st.points_in, st.points_out), st.seconds);
+  StageEvents events;
+  events.begin = [&](const std::string& stage) { console.begin(stage); };
+  bool heading = false;
+  events.end = [&](const StageStats& st) {
+    if (!std::exchange(heading, true)) say(stage_heading());
+    say_timed(stage_text(st), st.seconds);
+  };
+  const JobResult r = run_pipeline(scan.cloud, run_job, "scan.ply", events);
+  console.idle();
 
   // Checked against the simulator's truth.
   const Eigen::Vector3d true_axis = scan.truth.pose.linear() * Eigen::Vector3d::UnitZ();
@@ -194,6 +204,7 @@ int run_demo(const DemoArgs& a) {
   say(fmt::format("{:<16}{}", "safety", r.safety.summary()));
 
   // Every stage's output.
+  console.begin("write");
   write_cloud(set.path("filtered.ply"), r.pre.cloud);
   set.write("align.json", frame_to_json(r.frame));
   write_cloud(set.path("aligned.ply"), r.part);
@@ -203,6 +214,7 @@ int run_demo(const DemoArgs& a) {
   const int code = stage_plan_outputs(r, run_job, set, a.timestamp, false);
   set.write("summary.txt", s);
   set.commit();
+  console.idle();
   print_gate_verdict(r, false);
   out(fmt::format("\noutputs in {}/: scan.ply scan.truth.json calib_pairs.csv calib.yaml filtered.ply align.json "
                   "aligned.ply slices.ply slices.csv unfolded.png plan.json trajectory.csv report.html preview.png "
@@ -214,7 +226,7 @@ int run_demo(const DemoArgs& a) {
 const Register reg{{"demo", "Run the whole job on the built-in sample radome and write every stage's output",
                     [](CLI::App& app) {
                       auto a = std::make_shared<DemoArgs>();
-                      app.add_option("-o,--out", a->out_dir, "Output directory");
+                      app.add_option("-o,--output", a->out_dir, "Output folder");
                       app.add_option("--points", a->points, "Points of the simulated scan")
                           ->check(CLI::Range(std::size_t{1000}, std::size_t{100000000}));
                       app.add_option("--seed", a->seed, "Seed of the simulated scan");

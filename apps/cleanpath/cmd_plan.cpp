@@ -5,6 +5,7 @@
 // --force, which writes it with the violations listed in its header (the first 50; plan.json has all).
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cstdio>
 #include <optional>
 
@@ -19,6 +20,7 @@
 #include "cleanpath/post/check.hpp"
 #include "cleanpath/report/html.hpp"
 #include "command.hpp"
+#include "console.hpp"
 
 namespace cleanpath::cli {
 namespace {
@@ -34,9 +36,7 @@ struct PlanArgs {
 
 std::string metrics_text(const JobResult& r) {
   const PlanMetrics& m = r.plan.metrics;
-  std::string s;
-  for (const StageStats& st : r.stages)
-    s += fmt::format("{:<16}{:>9} -> {:>9}  {:.2f} s\n", st.name, st.points_in, st.points_out, st.seconds);
+  std::string s;  // (the stage rows went out as the stages ended: StageConsole)
   s += fmt::format("{:<16}{} layers, {} passes, {} targets ({} cleaning)\n", "path", r.slices.layers.size(),
                    r.plan.layers.size(), m.targets, m.clean_targets);
   s += fmt::format("{:<16}centroid -> surface {:.2f} mm mean, {:.2f} mm max\n", "projection", m.mean_correction_mm,
@@ -199,11 +199,9 @@ void print_gate_verdict(const JobResult& r, bool force) {
 namespace {
 
 int run_plan(const PlanArgs& a) {
-  if (a.print_default_job) {
-    out(job_to_yaml(JobConfig{}));
-    return kExitOk;
-  }
-  if (a.scan.empty()) fail("plan: SCAN is required (or --print-default-job)");
+  // One way to print the default job (issue 19): `cleanpath job --print-default`.
+  if (a.print_default_job) fail("plan: --print-default-job is gone; the default job is `cleanpath job --print-default`");
+  if (a.scan.empty()) fail("plan: SCAN is required");
   if (a.outdir.empty()) fail("plan: -o OUTDIR is required");
   JobConfig job = load_job(a.job);
   validate(effective_plan_params(job));
@@ -214,10 +212,20 @@ int run_plan(const PlanArgs& a) {
   const OutputFolder folder(a.outdir, plan_output_names(job), inputs);
   const ReadOptions ro = to_read_options(a.read);
   if (ro.units) job.part_size.read_unit_mm = units_to_mm(*ro.units);
+  StageConsole console;
+  console.begin("read");
+  auto t0 = std::chrono::steady_clock::now();
   const PointCloud scan = read_cloud(a.scan, ro);
-  const JobResult r = naming_file(a.scan, [&] { return run_pipeline(scan, job, a.scan); });
+  console.stage({"read", scan.size(), scan.size(), std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+  const JobResult r = naming_file(a.scan, [&] { return run_pipeline(scan, job, a.scan, console.events()); });
+  console.idle();
   out(metrics_text(r));
+  std::fflush(stdout);
+  console.begin("write");
+  t0 = std::chrono::steady_clock::now();
   const int code = write_plan_outputs(r, job, a.outdir, !a.no_timestamp, a.force);
+  console.idle();
+  console.line(fmt::format("{:<16}{:.2f} s", "write", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
   std::string wrote = "plan.json, trajectory.csv, report.html, preview.png, surface.ply";
   for (const auto& d : programs_written(r, job, a.force)) wrote += ", " + d + "/";
   out(fmt::format("wrote {}/: {}\n", a.outdir, wrote));
@@ -230,9 +238,10 @@ const Register reg{{"plan", "Plan the cleaning of a scanned radome (paper 2.1-2.
                       app.add_option("SCAN", a->scan, "Scan file (ply, pcd, xyz/csv/pts, stl, obj)");
                       app.add_option("-o,--output", a->outdir, "Output folder");
                       add_job_options(app, a->job);
+                      add_axis_option(app, a->job);
                       add_read_options(app, a->read);
-                      app.add_flag("--print-default-job", a->print_default_job,
-                                   "Print the job file with every key, its default and what it does");
+                      // Gone (one way: `cleanpath job --print-default`); hidden, says so when given.
+                      app.add_flag("--print-default-job", a->print_default_job)->group("");
                       app.add_flag("--no-timestamp", a->no_timestamp,
                                    "Leave the creation time out of plan.json and the programs (byte-identical reruns)");
                       app.add_flag("--force", a->force,

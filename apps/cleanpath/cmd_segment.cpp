@@ -97,6 +97,7 @@ const Register reg{
        app.add_option("OUTDIR", a->outdir, "Folder for slices.ply, slices.csv, unfolded.png, align.json")
            ->required();
        add_job_options(app, a->job);
+       add_axis_option(app, a->job);
        app.add_flag("--assume-aligned", a->assume_aligned,
                     "The scan is already in the part frame (+z the axis, base at z = 0): skip alignment");
        add_read_options(app, a->read);

@@ -61,9 +61,13 @@ ReadOptions to_read_options(const ReadCli& r);
 struct JobCli {
   std::string file;
   std::vector<std::string> sets;
+  std::string axis;  ///< --axis (commands that align a scan): align.axis, before the --set overrides
 };
 void add_job_options(CLI::App& app, JobCli& j);
-/// The defaults, then the file (if given), then each --set in order.
+/// --axis x|y|z|"ax,ay,az"|auto|paper: the short form of --set align.axis=... (what align's error
+/// messages suggest), for the commands that align a scan.
+void add_axis_option(CLI::App& app, JobCli& j);
+/// The defaults, then the file (if given), then --axis, then each --set in order.
 JobConfig load_job(const JobCli& j);
 
 /// Runs `f()`; an Error that names no file (a stage's message about its data) is rethrown naming

@@ -72,8 +72,21 @@ void add_job_options(CLI::App& app, JobCli& j) {
       ->take_all()->allow_extra_args(false);
 }
 
+void add_axis_option(CLI::App& app, JobCli& j) {
+  app.add_option("--axis", j.axis,
+                 "The part's symmetry axis (job key align.axis): auto (fit a surface of revolution; the default), paper "
+                 "(PCA, eqs. 5-11), x, y, z or \"ax,ay,az\" (a known axis, base -> apex)");
+}
+
 JobConfig load_job(const JobCli& j) {
   JobConfig job = j.file.empty() ? JobConfig{} : cleanpath::load_job(j.file);
+  if (!j.axis.empty()) {
+    try {
+      apply_override(job, "align.axis=" + j.axis);
+    } catch (const Error& e) {
+      throw Error("--axis", e.message());
+    }
+  }
   for (const auto& s : j.sets) apply_override(job, s);
   return job;
 }

@@ -7,15 +7,25 @@
 #include "cleanpath/core/log.hpp"
 
 namespace cleanpath {
+namespace {
+std::atomic<int> g_active{0};
+}
+
+bool Progress::active() { return g_active.load() > 0; }
 
 Progress::Progress(std::string label, std::uint64_t total)
     : label_(std::move(label)),
       total_(total),
       start_(std::chrono::steady_clock::now()),
-      enabled_(total > 0 && ::isatty(STDERR_FILENO) == 1 && log::level() != log::Level::quiet) {}
+      enabled_(total > 0 && ::isatty(STDERR_FILENO) == 1 && log::level() != log::Level::quiet) {
+  if (enabled_) ++g_active;
+}
 
 Progress::~Progress() {
-  if (enabled_) std::fprintf(stderr, "\r\033[K");
+  if (enabled_) {
+    std::fprintf(stderr, "\r\033[K");
+    --g_active;
+  }
 }
 
 void Progress::add(std::uint64_t n) {

@@ -383,7 +383,8 @@ const std::vector<KeyDef>& keys() {
       {"laser.pulse_ns", "pulse width (ns; Table 1: 100); [0.001, 1000000] ns (picosecond to millisecond pulses)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.pulse_ns = number(n, c, {0.001, 1e6, "ns"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.pulse_ns); }},
-      {"laser.pulse_mj", "single pulse energy (mJ; Table 1: at most 50), capped by power / rep rate; [0.0001, 1000] mJ",
+      {"laser.pulse_mj", "single pulse energy (mJ; Table 1: at most 50; the default 20 mJ at 50 kHz is the 1000 W source's full power), "
+       "capped by power / rep rate; [0.0001, 1000] mJ",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.pulse_mj = number(n, c, {0.0001, 1000, "mJ"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.pulse_mj); }},
       {"laser.power_w", "maximum mean power of the source (W; section 3: 1000); [1, 50000] W (cleaning sources: 20 W-6 kW)",

@@ -63,8 +63,22 @@ void check_calibration_limit(const JobConfig& job) {
                             rms, limit, job.source.empty() ? "" : fmt::format(" (job {})", job.source.string())));
 }
 
-JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name) {
+std::pair<const char*, const char*> stage_units(const std::string& stage) {
+  if (stage == "voxel_grid" || stage == "outlier_removal" || stage == "outer_skin" || stage == "align")
+    return {"points", "points"};
+  if (stage == "segment") return {"points", "slices"};
+  if (stage == "plan") return {"slices", "targets"};
+  if (stage == "robot") return {"targets", "regions"};
+  if (stage == "verify") return {"targets", "violations"};
+  return {"", ""};
+}
+
+JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name,
+                       const StageEvents& events) {
   using Clock = std::chrono::steady_clock;
+  const auto begin = [&](const char* name) {
+    if (events.begin) events.begin(name);
+  };
   // Every parameter first: a bad value stops before any work.
   check_calibration_limit(job);
   validate(job.preprocess);
@@ -80,26 +94,36 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   JobResult r;
   r.scan_name = scan_name;
   r.scan_points = scan.size();
+  begin("preprocess");
   r.pre = preprocess(scan, job.preprocess);
   r.stages = r.pre.stages;
+  const auto ended = [&](StageStats st) {
+    r.stages.push_back(std::move(st));
+    if (events.end) events.end(r.stages.back());
+  };
+  if (events.end)
+    for (const StageStats& st : r.stages) events.end(st);
   check_part_size(r.pre.cloud, scan_name, job.part_size, true);
 
   // Hollow shells (issue 17): the outer skin only, before the axis is fitted on it.
   if (job.outer_skin.mode != OuterSkinMode::off) {
+    begin("outer_skin");
     r.outer_skin = extract_outer_skin(r.pre.cloud, job.outer_skin, job.align);
-    r.stages.push_back({"outer_skin", r.pre.cloud.size(), r.outer_skin.cloud.size(), r.outer_skin.seconds});
+    ended({"outer_skin", r.pre.cloud.size(), r.outer_skin.cloud.size(), r.outer_skin.seconds});
     if (r.outer_skin.applied || r.outer_skin.second_sheet) log::info("{}", r.outer_skin.summary());
     if (r.outer_skin.applied) r.pre.cloud = std::move(r.outer_skin.cloud);
     r.outer_skin.cloud = PointCloud{};
   }
 
+  begin("align");
   auto t0 = Clock::now();
   r.frame = align(r.pre.cloud, job.align);
   r.part = to_part_frame(r.pre.cloud, r.frame);
-  r.stages.push_back({"align", r.pre.cloud.size(), r.part.size(), since(t0)});
+  ended({"align", r.pre.cloud.size(), r.part.size(), since(t0)});
 
   // One surface model of the part for the segmentation's focus layering, the planner and the
   // verifier (plan/surface_model.hpp).
+  begin("surface model");
   t0 = Clock::now();
   r.index = std::make_unique<NeighbourIndex>(r.part);
   SurfaceModelParams mp;
@@ -115,12 +139,13 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   plan_params.model = r.model.get();
   const double model_s = since(t0);  // counted in the plan stage, as before the model fed the segmentation
 
+  begin("segment");
   t0 = Clock::now();
   SegmentParams segp = segment_params(job);
   const Profile meridian = model_profile(*r.model);
   segp.meridian = &meridian;
   r.slices = segment(r.part, segp);
-  r.stages.push_back({"segment", r.part.size(), r.slices.slices.size(), since(t0)});
+  ended({"segment", r.part.size(), r.slices.slices.size(), since(t0)});
   // The line's in-focus band (focus layering): where the part curves so that a line of h leaves the
   // depth of focus, its ends are fired out of focus or twice; a shorter line (the scanner set to it,
   // and segment.h_mm) spaces the rings the same and travels faster (same fluence). Advice only: the
@@ -142,22 +167,25 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     }
   }
 
+  begin("plan");
   t0 = Clock::now();
   r.plan = plan_path(r.part, *r.index, r.slices, plan_params);
-  r.stages.push_back({"plan", r.slices.slices.size(), r.plan.path.targets.size(), model_s + since(t0)});
+  ended({"plan", r.slices.slices.size(), r.plan.path.targets.size(), model_s + since(t0)});
 
   r.robot_setup = robot_setup(job, r.frame);
   r.part_to_robot = r.robot_setup.part_to_robot;
   if (job.robot.scan_to_robot) {
+    begin("robot");
     t0 = Clock::now();
     RegionsResult reg = plan_regions(r.plan.points, r.part, *r.index, r.slices, plan_params, r.robot_setup);
     r.plan = reg.plan;
     r.robot = std::move(reg);
-    r.stages.push_back({"robot", r.plan.path.targets.size(), r.robot->ranges.size(), since(t0)});
+    ended({"robot", r.plan.path.targets.size(), r.robot->ranges.size(), since(t0)});
   }
 
   for (const std::string& a : r.plan_advice) r.plan.notes.push_back(a);
 
+  begin("verify");
   t0 = Clock::now();
   const CoverageParams cp = coverage_params(job);
   // Coverage and its per-layer (by height) and apex band (top 5 % of the height) shares of the
@@ -292,7 +320,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     // The report lists the plan's notes: the largest patches, where an operator looks for them.
     for (const std::string& line : describe_largest(r.uncovered, kListedPatches)) r.plan.notes.push_back("uncovered: " + line);
   }
-  r.stages.push_back({"verify", r.plan.path.targets.size(), r.safety.violations.size(), since(t0)});
+  ended({"verify", r.plan.path.targets.size(), r.safety.violations.size(), since(t0)});
   return r;
 }
 

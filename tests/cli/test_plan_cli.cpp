@@ -53,7 +53,7 @@ TEST(PlanCli, WritesPlanJsonWithTheSchemaAndTrajectoryCsv) {
 }
 
 TEST(PlanCli, PrintDefaultJobListsEveryKey) {
-  const auto r = test::run_cli({"plan", "--print-default-job"});
+  const auto r = test::run_cli({"job", "--print-default"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* k : {"focal_mm", "normal_k", "transition_speed_factor", "chord_tol_mm", "rep_rate_khz", "h_mm"})
     EXPECT_NE(r.out.find(k), std::string::npos) << k;

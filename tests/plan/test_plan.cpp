@@ -72,9 +72,21 @@ TEST(Process, TableOneRates) {
   EXPECT_NEAR(r.line_rate_hz, 50000 / (100 / 0.17), 1e-9);            // 85 lines/s
   EXPECT_NEAR(r.tcp_speed_mm_s, r.line_rate_hz * 0.17, 1e-12);        // 14.45 mm/s
   EXPECT_NEAR(r.tcp_speed_mm_s * p.line_mm, r.area_rate_mm2_s, 1e-9);  // swept area = area rate
-  // 50 mJ at 50 kHz would be 2.5 kW from a 1 kW source: capped at 20 mJ, with a note.
+  // The defaults fit together (20 mJ x 50 kHz = the 1 kW source): nothing capped, no note.
   EXPECT_NEAR(r.pulse_mj, 20, 1e-12);
-  ASSERT_EQ(r.notes.size(), 1u);
+  EXPECT_TRUE(r.notes.empty());
+  {
+    // Table 1's 50 mJ at 50 kHz would be 2.5 kW from a 1 kW source: capped at 20 mJ, with a note.
+    ProcessParams q = p;
+    q.laser.pulse_mj = 50;
+    const ProcessRates c = process_rates(q);
+    EXPECT_NEAR(c.pulse_mj, 20, 1e-12);
+    ASSERT_EQ(c.notes.size(), 1u);
+    // 50 mJ at 20 kHz is the source's full 1 kW: not capped.
+    q.laser.rep_rate_khz = 20;
+    EXPECT_NEAR(process_rates(q).pulse_mj, 50, 1e-12);
+    EXPECT_TRUE(process_rates(q).notes.empty());
+  }
   p.mode = CleaningMode::step;
   EXPECT_NEAR(process_rates(p).dwell_s, 100 * 100 / r.area_rate_mm2_s, 1e-9);
   p.laser.spot_overlap = 1.0;

@@ -18,6 +18,8 @@ class Progress {
 
   void add(std::uint64_t n);
   bool enabled() const { return enabled_; }
+  /// Whether some Progress is showing now (the CLI's stage bar then stays away from the terminal).
+  static bool active();
 
  private:
   void draw(std::uint64_t done);

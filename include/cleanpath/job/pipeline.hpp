@@ -4,6 +4,7 @@
 // safety gate). Each stage is the free function of its header; this only wires them together,
 // keeps every intermediate result (for the outputs and the report) and times each stage.
 #include <Eigen/Geometry>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -106,8 +107,23 @@ void check_calibration_limit(const JobConfig& job);
 void check_part_size(const PointCloud& cloud, const std::string& name, const PartSizeLimits& limits,
                      bool check_max = true);
 
+/// What run_pipeline tells its caller while it runs (a console that streams, issue 19): `begin`
+/// when a stage starts (its name, as in the stage table; "surface model" for the model the plan
+/// stage's time includes), `end` with each row of JobResult::stages as soon as that stage has ended
+/// (the preprocessing's rows when the preprocessing ends). Either may be empty. Called on the
+/// calling thread.
+struct StageEvents {
+  std::function<void(const std::string& stage)> begin;
+  std::function<void(const StageStats& stage)> end;
+};
+/// What a stage's in and out counts count: {"points", "points"} for the point stages, segment
+/// {"points", "slices"}, plan {"slices", "targets"}, robot {"targets", "regions"}, verify {"targets",
+/// "violations"}; {"", ""} for a name it does not know.
+std::pair<const char*, const char*> stage_units(const std::string& stage);
+
 /// Runs every stage on `scan`. Throws Error (naming the stage's key) for bad parameters and a
 /// calibration over its limit (check_calibration_limit) before any work, and for degenerate geometry.
-JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name);
+JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name,
+                       const StageEvents& events = {});
 
 }  // namespace cleanpath

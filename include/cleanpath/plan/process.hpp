@@ -13,7 +13,9 @@
 //    (rep_rate a b).
 // The mean power rep_rate * pulse energy cannot exceed the source's power: when it would, the pulse
 // energy is capped at power / rep_rate and a note says so (Table 1: 50 mJ max, 20-50 kHz, and the
-// 1000 W source of section 3 deliver at most 20 mJ at 50 kHz).
+// 1000 W source of section 3 deliver at most 20 mJ at 50 kHz). The defaults are Table 1 values that
+// fit together: 50 kHz at 20 mJ is the 1000 W source's full power (50 mJ is the source's maximum
+// single pulse, reached at 20 kHz), so a default job warns of nothing.
 #include <string>
 #include <vector>
 
@@ -27,7 +29,7 @@ struct LaserParams {
   double spot_mm = 0.34;        ///< laser.spot_mm (Table 1: beam diameter 340 um)
   double rep_rate_khz = 50;     ///< laser.rep_rate_khz (Table 1: 20-50 kHz)
   double pulse_ns = 100;        ///< laser.pulse_ns (Table 1)
-  double pulse_mj = 50;         ///< laser.pulse_mj (Table 1: maximum single pulse energy)
+  double pulse_mj = 20;         ///< laser.pulse_mj (Table 1: at most 50; 20 mJ x 50 kHz = the 1000 W source)
   double power_w = 1000;        ///< laser.power_w (section 3: 1000 W source)
   double spot_overlap = 0.5;    ///< laser.spot_overlap, 0 <= . < 1
   double line_overlap = 0.5;    ///< laser.line_overlap, 0 <= . < 1
