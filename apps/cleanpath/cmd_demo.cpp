@@ -217,9 +217,8 @@ int run_demo(const DemoArgs& a) {
   console.idle();
   print_gate_verdict(r, false);
   out(fmt::format("\noutputs in {}/: scan.ply scan.truth.json calib_pairs.csv calib.yaml filtered.ply align.json "
-                  "aligned.ply slices.ply slices.csv unfolded.png plan.json trajectory.csv report.html preview.png "
-                  "surface.ply{}\n",
-                  dir.string(), code == kExitOk ? " rapid/ krl/ urscript/ csv/" : ""));
+                  "aligned.ply slices.ply slices.csv unfolded.png plan.json trajectory.csv report.html preview.png{}{}\n",
+                  dir.string(), run_job.output.surface_ply ? " surface.ply" : "", code == kExitOk ? " rapid/ krl/ urscript/ csv/" : ""));
   return code;
 }
 

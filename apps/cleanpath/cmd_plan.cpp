@@ -168,9 +168,11 @@ int stage_plan_outputs(const JobResult& r, const JobConfig& job, OutputSet& out,
   rc.coverage.assign(r.coverage.count.begin(), r.coverage.count.end());
   rc.standoff_mm = r.coverage.standoff_mm;
 
-  out.write("plan.json", pj.dump(1) + "\n");
+  out.write("plan.json", (job.output.plan_json_compact ? pj.dump() : pj.dump(1)) + "\n");
   out.write("trajectory.csv", trajectory_csv(r));
-  report::write_report(out.path("plan.json"), pj, rc);
+  report::ReportOptions ro;
+  ro.write_cloud = job.output.surface_ply;
+  report::write_report(out.path("plan.json"), pj, rc, ro);
   for (const auto& [d, files] : programs)
     for (const PostFile& f : files) out.write(std::filesystem::path(d) / f.name, f.content);
   return verdict == Verdict::refused ? kExitUnsafe : verdict == Verdict::forced ? kExitForced : kExitOk;
@@ -226,7 +228,8 @@ int run_plan(const PlanArgs& a) {
   const int code = write_plan_outputs(r, job, a.outdir, !a.no_timestamp, a.force);
   console.idle();
   console.line(fmt::format("{:<16}{:.2f} s", "write", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
-  std::string wrote = "plan.json, trajectory.csv, report.html, preview.png, surface.ply";
+  std::string wrote = "plan.json, trajectory.csv, report.html, preview.png";
+  if (job.output.surface_ply) wrote += ", surface.ply";
   for (const auto& d : programs_written(r, job, a.force)) wrote += ", " + d + "/";
   out(fmt::format("wrote {}/: {}\n", a.outdir, wrote));
   return code;

@@ -567,6 +567,16 @@ const std::vector<KeyDef>& keys() {
          j.output.laser_signal = s;
        },
        [](const JobConfig& j) { return quoted(j.output.laser_signal); }},
+      {"output.plan_json", "plan.json's layout: compact (one line, no indentation; the same keys and values, about 25 % smaller) or full "
+       "(indented, one value per line, for reading by eye)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         j.output.plan_json_compact = as_enum<bool>(n, c, {{"compact", true}, {"full", false}});
+       },
+       [](const JobConfig& j) { return std::string(j.output.plan_json_compact ? "compact" : "full"); }},
+      {"output.surface_ply", "also write surface.ply, the report's whole cloud (part frame, slice, coverage, standoff, unfolded "
+       "coordinates) beside plan.json, which `cleanpath report PLAN.json` needs to show the cloud again; true or false",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.surface_ply = as_bool(n, c); },
+       [](const JobConfig& j) { return std::string(j.output.surface_ply ? "true" : "false"); }},
   };
   return k;
 }

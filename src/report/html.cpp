@@ -151,6 +151,18 @@ nlohmann::json cloud_block(const ReportCloud& c, std::size_t total) {
   return j;
 }
 
+// The page's copy of the plan: every target's fractional numbers rounded to 1e-4 (mm, degrees, unit
+// vectors, quaternions; the viewer shows at most 4 decimals), about 40 % of the text of the
+// targets. plan.json itself keeps every digit.
+void round_target_numbers(nlohmann::json& v) {
+  if (v.is_number_float()) {
+    const double x = v.get<double>();
+    if (std::isfinite(x) && std::abs(x) < 1e11) v = std::round(x * 1e4) / 1e4;
+  } else if (v.is_array() || v.is_object()) {
+    for (auto& e : v) round_target_numbers(e);
+  }
+}
+
 // Fills the shell's @NAME@ markers (found in the shell only, never in the inserted text).
 std::string fill(std::string_view shell, const std::vector<std::pair<std::string, std::string>>& values) {
   std::string out;
@@ -289,9 +301,11 @@ std::string report_html(const nlohmann::json& plan, const ReportCloud& cloud, co
   const ReportCloud shown = subsample(cloud, options.max_points);
   const std::string title = options.title.empty() ? std::string("cleanpath report") : options.title;
   std::string bundle(detail::viewer_bundle());
+  nlohmann::json shown_plan = plan;
+  if (shown_plan.contains("targets")) round_target_numbers(shown_plan["targets"]);
   return fill(detail::viewer_shell(), {{"CLEANPATH_TITLE", html_escape(title)},
                                        {"CLEANPATH_VERSION", CLEANPATH_VERSION},
-                                       {"CLEANPATH_PLAN", script_json(plan)},
+                                       {"CLEANPATH_PLAN", script_json(shown_plan)},
                                        {"CLEANPATH_CLOUD", script_json(cloud_block(shown, cloud.size()))},
                                        {"CLEANPATH_BUNDLE", std::move(bundle)}});
 }
@@ -318,7 +332,10 @@ ReportFiles write_report(const std::filesystem::path& plan_path, const nlohmann:
   const std::filesystem::path dir = plan_path.parent_path();
   ReportFiles files{dir / "report.html", dir / "preview.png", dir / kReportCloudFile};
   const std::string html = report_html(plan, cloud, options);  // validates before anything is written
-  write_report_cloud(files.cloud, cloud);
+  if (options.write_cloud)
+    write_report_cloud(files.cloud, cloud);
+  else
+    files.cloud.clear();
   write_file_atomic(files.html, html);
   write_preview_png(files.preview, plan, cloud);
   return files;

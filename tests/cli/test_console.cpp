@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <regex>
 #include <string>
@@ -152,6 +153,30 @@ TEST(Cli, TheDefaultJobWarnsOfNothing) {
   const auto j = nlohmann::json::parse(test::read_bytes(dir / "p" / "plan.json"));
   for (const auto& n : j["notes"]) EXPECT_EQ(n.get<std::string>().find("capped"), std::string::npos) << n;
   EXPECT_DOUBLE_EQ(j["process"]["pulse_mj"].get<double>(), 20.0);
+}
+
+TEST(Outputs, PlanJsonCompactByDefaultAndSurfacePlyOnlyWhenAsked) {
+  test::TempDir dir;
+  const auto a = test::run_cli({"-q", "plan", scan_file(), "-o", (dir / "a").string(), "--set", "safety.min_coverage=0",
+                                "--no-timestamp"});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const auto b = test::run_cli({"-q", "plan", scan_file(), "-o", (dir / "b").string(), "--set", "safety.min_coverage=0",
+                                "--no-timestamp", "--set", "output.plan_json=full", "--set", "output.surface_ply=true"});
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const std::string compact = test::read_bytes(dir / "a" / "plan.json"), full = test::read_bytes(dir / "b" / "plan.json");
+  EXPECT_EQ(std::count(compact.begin(), compact.end(), '\n'), 1) << "compact: one line";
+  EXPECT_GT(std::count(full.begin(), full.end(), '\n'), 1000);
+  auto ja = nlohmann::json::parse(compact), jb = nlohmann::json::parse(full);
+  // The same values (the job block differs in the two keys set).
+  EXPECT_EQ(ja["targets"], jb["targets"]);
+  ja.erase("job"), jb.erase("job"), ja.erase("job_changed"), jb.erase("job_changed");
+  EXPECT_EQ(ja, jb);
+  EXPECT_FALSE(fs::exists(dir / "a" / "surface.ply"));
+  EXPECT_TRUE(fs::exists(dir / "b" / "surface.ply"));
+  // A rerun that no longer asks for surface.ply leaves none of the earlier run's.
+  ASSERT_EQ(test::run_cli({"-q", "plan", scan_file(), "-o", (dir / "b").string(), "--set", "safety.min_coverage=0"}).exit_code,
+            0);
+  EXPECT_FALSE(fs::exists(dir / "b" / "surface.ply"));
 }
 
 }  // namespace

@@ -75,7 +75,7 @@ TEST(Demo, SameBytesWithOneAndTwoThreads) {
   test::TempDir dir;
   for (const char* t : {"1", "2"})
     ASSERT_EQ(test::run_cli({"-q", "--threads", t, "demo", "-o", (dir / t).string(), "--points", "60000",
-                             "--no-timestamp"})
+                             "--no-timestamp", "--set", "output.surface_ply=true"})
                   .exit_code,
               0);
   auto files = [&](const fs::path& root) {

@@ -222,7 +222,7 @@ TEST(PlanOutputs, ARefusedRerunLeavesNoProgramOfTheEarlierRunAndKeepsTheUsersFil
   EXPECT_EQ(test::read_bytes(out / "notes.txt"), "the operator's notes");
   for (const std::string& f : files_in(out)) EXPECT_EQ(f.find(".tmp-"), std::string::npos) << f;
   EXPECT_EQ(files_in(out), (std::vector<std::string>{".cleanpath-outputs", "notes.txt", "plan.json", "preview.png",
-                                                     "report.html", "scan.ply", "surface.ply", "trajectory.csv"}));
+                                                     "report.html", "scan.ply", "trajectory.csv"}));
 }
 
 TEST(PlanOutputs, ADialectOrModuleNoLongerProducedIsGone) {

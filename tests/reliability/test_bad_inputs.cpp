@@ -186,6 +186,8 @@ const std::vector<Case> kTable = {
     {"job_mass_huge.yaml", {"job", "-c", "{in}"}, "tool.mass_kg = 1e+300 is out of range [0.1, 300] kg"},
     {"job_mass_1e20.yaml", {"job", "-c", "{in}"}, "tool.mass_kg = 1e+20 is out of range [0.1, 300] kg"},
     {"job_regions_int_max.yaml", {"job", "-c", "{in}"}, "robot.regions = 2147483647 is out of range [0, 36]"},
+    {"job_plan_json_pretty.yaml", {"job", "-c", "{in}"}, "output.plan_json"},
+    {"job_surface_ply_number.yaml", {"job", "-c", "{in}"}, "output.surface_ply"},
     {"job_regions_int_max.yaml", {"demo", "-o", "{out}", "-c", "{in}"}, "robot.regions = 2147483647"},
     {"job_regions_beyond_int.yaml", {"job", "-c", "{in}"}, "robot.regions = 2147483648 is out of range [0, 36]"},
     {"job_regions_beyond_int64.yaml", {"job", "-c", "{in}"}, "robot.regions = -99999999999999999999999 is out of range [0, 36]"},

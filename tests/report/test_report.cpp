@@ -82,6 +82,26 @@ nlohmann::json minimal_plan() {
   return {{"targets", {t1, t2}}};
 }
 
+/// The page's plan is the plan, its targets' fractional numbers within 0.5e-4 (rounded to 1e-4).
+void expect_page_plan(const nlohmann::json& page, const nlohmann::json& plan) {
+  nlohmann::json a = page, b = plan;
+  ASSERT_EQ(a.contains("targets"), b.contains("targets"));
+  if (b.contains("targets")) {
+    const nlohmann::json fa = a["targets"].flatten(), fb = b["targets"].flatten();
+    ASSERT_EQ(fa.size(), fb.size());
+    for (auto it = fb.begin(); it != fb.end(); ++it) {
+      ASSERT_TRUE(fa.contains(it.key())) << it.key();
+      const auto& x = fa[it.key()];
+      if (it->is_number_float())
+        EXPECT_NEAR(x.get<double>(), it->get<double>(), 0.5e-4 + 1e-12) << it.key();
+      else
+        EXPECT_EQ(x, *it) << it.key();
+    }
+    a.erase("targets"), b.erase("targets");
+  }
+  EXPECT_EQ(a, b);
+}
+
 TEST(ReportHtml, EmbedsThePlanAndTheCloudLosslesslyWithinTheQuantisation) {
   const auto& f = fixture();
   const std::string html = report::report_html(f.plan, f.cloud);
@@ -92,7 +112,7 @@ TEST(ReportHtml, EmbedsThePlanAndTheCloudLosslesslyWithinTheQuantisation) {
   EXPECT_EQ(count(html, "http://") + count(html, "https://cdn"), count(html, "http://www.w3.org"))
       << "the page names no outside resource";
 
-  EXPECT_EQ(nlohmann::json::parse(script_text(html, "cleanpath-plan")), f.plan);
+  expect_page_plan(nlohmann::json::parse(script_text(html, "cleanpath-plan")), f.plan);
 
   const nlohmann::json c = nlohmann::json::parse(script_text(html, "cleanpath-cloud"));
   const std::size_t n = f.cloud.size();
@@ -439,7 +459,7 @@ TEST(ReportCli, RebuildsTheReportFromPlanAndSurface) {
   const std::string html = test::read_bytes(dir / "out" / "r.html");
   const nlohmann::json c = nlohmann::json::parse(script_text(html, "cleanpath-cloud"));
   EXPECT_EQ(c["n"].get<std::size_t>(), f.cloud.size());
-  EXPECT_EQ(nlohmann::json::parse(script_text(html, "cleanpath-plan")), f.plan);
+  expect_page_plan(nlohmann::json::parse(script_text(html, "cleanpath-plan")), f.plan);
   EXPECT_GT(test::read_bytes(dir / "out" / "preview.png").size(), 1000u);
 
   // Without surface.ply: the path only, with a warning.

@@ -51,6 +51,8 @@ struct OutputConfig {
   std::vector<std::string> formats = {"rapid", "krl", "urscript", "csv"};
   double zone_mm = 1;
   std::string laser_signal = "doLaserOn";
+  bool plan_json_compact = true;  ///< output.plan_json: compact (no whitespace; the same values) | full (indented)
+  bool surface_ply = false;       ///< output.surface_ply: write the report's cloud (surface.ply) beside plan.json
 };
 /// safety.*: the gate of verify/validation.hpp (head size from tool.*).
 struct SafetyConfig {

@@ -23,8 +23,9 @@
 // Limits: the browser gets at most ReportOptions::max_points points (a deterministic subsample,
 // subsample()); in the page, positions and unfolded coordinates are quantised to 16 bits over their
 // range (0.02 mm for a 1.2 m part, 0.006 deg), standoff errors to 0.01 mm within +-327.67 mm,
-// coverage counts clamp at 255 (about 20 bytes a point: 300 000 points make a 6 MB page). The
-// viewer needs WebGL.
+// coverage counts clamp at 255 (about 20 bytes a point: the 150 000 points of the budget make 3 MB
+// of the page); the page's copy of the plan has its targets' fractional numbers rounded to 1e-4
+// (the viewer shows at most 4 decimals; plan.json keeps every digit). The viewer needs WebGL.
 
 #include <nlohmann/json.hpp>
 
@@ -70,8 +71,9 @@ ReportCloud make_report_cloud(const PointCloud& part_cloud, const Slices& slices
 ReportCloud subsample(const ReportCloud& cloud, std::size_t max_points);
 
 struct ReportOptions {
-  std::size_t max_points = 300000;  ///< cap on the points sent to the browser
+  std::size_t max_points = 150000;  ///< cap on the points sent to the browser (~3 MB of the page)
   std::string title;                ///< page title; empty = "cleanpath report"
+  bool write_cloud = true;          ///< write_report: also surface.ply (the planner: output.surface_ply)
 };
 
 /// Checks that `plan` is a plan.json object the report can show: `targets` an array whose entries
@@ -107,7 +109,8 @@ struct ReportFiles {
   std::filesystem::path html, preview, cloud;
 };
 /// The planner's one call after writing plan.json: beside `plan_path` writes surface.ply (the whole
-/// cloud), report.html and preview.png (report/preview.hpp). Returns the paths written.
+/// cloud; only with options.write_cloud, else files.cloud is empty), report.html and preview.png
+/// (report/preview.hpp). Returns the paths written.
 ReportFiles write_report(const std::filesystem::path& plan_path, const nlohmann::json& plan,
                          const ReportCloud& cloud, const ReportOptions& options = {});
 

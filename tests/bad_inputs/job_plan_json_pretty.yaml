@@ -1,0 +1,2 @@
+output:
+  plan_json: pretty

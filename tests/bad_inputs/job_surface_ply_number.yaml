@@ -1,0 +1,2 @@
+output:
+  surface_ply: 3
