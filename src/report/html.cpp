@@ -302,7 +302,15 @@ std::string report_html(const nlohmann::json& plan, const ReportCloud& cloud, co
   const std::string title = options.title.empty() ? std::string("cleanpath report") : options.title;
   std::string bundle(detail::viewer_bundle());
   nlohmann::json shown_plan = plan;
-  if (shown_plan.contains("targets")) round_target_numbers(shown_plan["targets"]);
+  if (shown_plan.contains("targets")) {
+    // The page's copy holds what the viewer shows of a target (its info panel: index, kind, layer,
+    // region, laser, speed, the poses, the joints); plan.json has the rest.
+    for (auto& t : shown_plan["targets"])
+      if (t.is_object())
+        for (const char* k : {"slice", "fine", "measured", "standoff_mm", "reachable", "roll_deg", "dwell_s", "touch_up"})
+          t.erase(k);
+    round_target_numbers(shown_plan["targets"]);
+  }
   return fill(detail::viewer_shell(), {{"CLEANPATH_TITLE", html_escape(title)},
                                        {"CLEANPATH_VERSION", CLEANPATH_VERSION},
                                        {"CLEANPATH_PLAN", script_json(shown_plan)},

@@ -179,5 +179,21 @@ TEST(Outputs, PlanJsonCompactByDefaultAndSurfacePlyOnlyWhenAsked) {
   EXPECT_FALSE(fs::exists(dir / "b" / "surface.ply"));
 }
 
+TEST(Outputs, TheReportOfAMillionPointPlanIsAtMostFourMegabytes) {
+  // Issue 19: report.html was 10-15 MB for a 1 M point scan. The page shows at most 90 000 points
+  // (ReportOptions::max_points) and the targets' numbers the viewer shows.
+  test::TempDir dir;
+  const std::string scan = (dir / "scan.ply").string();
+  ASSERT_EQ(test::run_cli({"-q", "synth", "radome", "-o", scan, "--points", "1000000", "--views", "4", "--noise", "0.3"})
+                .exit_code,
+            0);
+  const auto r = test::run_cli({"-q", "plan", scan, "-o", (dir / "p").string(), "--set", "safety.min_coverage=0"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto size = fs::file_size(dir / "p" / "report.html");
+  EXPECT_LE(size, 4'000'000u);
+  const std::string html = test::read_bytes(dir / "p" / "report.html");
+  EXPECT_NE(html.find("\"n\":90000"), std::string::npos) << "the page shows its budget of the cloud's points";
+}
+
 }  // namespace
 }  // namespace cleanpath

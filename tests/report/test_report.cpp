@@ -82,9 +82,15 @@ nlohmann::json minimal_plan() {
   return {{"targets", {t1, t2}}};
 }
 
-/// The page's plan is the plan, its targets' fractional numbers within 0.5e-4 (rounded to 1e-4).
+/// The page's plan is the plan, its targets' fractional numbers within 0.5e-4 (rounded to 1e-4),
+/// less the target keys the viewer does not show.
 void expect_page_plan(const nlohmann::json& page, const nlohmann::json& plan) {
   nlohmann::json a = page, b = plan;
+  if (b.contains("targets"))
+    for (auto& t : b["targets"])
+      if (t.is_object())
+        for (const char* k : {"slice", "fine", "measured", "standoff_mm", "reachable", "roll_deg", "dwell_s", "touch_up"})
+          t.erase(k);
   ASSERT_EQ(a.contains("targets"), b.contains("targets"));
   if (b.contains("targets")) {
     const nlohmann::json fa = a["targets"].flatten(), fb = b["targets"].flatten();

@@ -23,7 +23,7 @@
 // Limits: the browser gets at most ReportOptions::max_points points (a deterministic subsample,
 // subsample()); in the page, positions and unfolded coordinates are quantised to 16 bits over their
 // range (0.02 mm for a 1.2 m part, 0.006 deg), standoff errors to 0.01 mm within +-327.67 mm,
-// coverage counts clamp at 255 (about 20 bytes a point: the 150 000 points of the budget make 3 MB
+// coverage counts clamp at 255 (about 20 bytes a point: the 90 000 points of the budget make 1.8 MB
 // of the page); the page's copy of the plan has its targets' fractional numbers rounded to 1e-4
 // (the viewer shows at most 4 decimals; plan.json keeps every digit). The viewer needs WebGL.
 
@@ -71,7 +71,7 @@ ReportCloud make_report_cloud(const PointCloud& part_cloud, const Slices& slices
 ReportCloud subsample(const ReportCloud& cloud, std::size_t max_points);
 
 struct ReportOptions {
-  std::size_t max_points = 150000;  ///< cap on the points sent to the browser (~3 MB of the page)
+  std::size_t max_points = 90000;  ///< cap on the points sent to the browser (~1.8 MB of the page)
   std::string title;                ///< page title; empty = "cleanpath report"
   bool write_cloud = true;          ///< write_report: also surface.ply (the planner: output.surface_ply)
 };
