@@ -31,7 +31,7 @@ test: build
 # GateJointStep.TiltedHead..., PlanOffThePart, the plan/segment/align unit tests), and the
 # viewer's browser test (JavaScript: nothing for ASan to see). They all run in `make test`.
 # `make test-asan ASAN_SKIP=` runs everything (about 15 min on 2 cores).
-ASAN_SKIP ?= ^cli\.Demo\.(Writes|Same|Plans|Failing)|^align\.AlignFormula\.|^align\.AlignSynth\.|^align\.AlignReal\.|^align\.AlignOutput\.SameRim|^verify\.Shapes/TrueCoverage\.|^verify\.DenseScans\.|^cli\.PlanOutputs\.(ADialect|ARefused|ProgramHeaders)|^reliability\.AtomicOutputs\.(PlanInterrupted|DemoInterrupted)|^reliability\.OutputSets\.DemoInterrupted|^cli\.UnscannedCli\.Refuse|^cli\.CompareLayeringCli\.|^reliability\.OutputSets\.(AWriteError|ASecondConcurrent)|^verify\.GateJointStep\.TheSameCellWithTooFew|^cli\.PlanCli\.ACalibrationOverTheRms|^report\.browser$
+ASAN_SKIP ?= ^cli\.Demo\.(Writes|Same|Plans|Failing)|^align\.AlignFormula\.|^align\.AlignSynth\.|^align\.AlignReal\.|^align\.AlignOutput\.SameRim|^verify\.Shapes/TrueCoverage\.|^verify\.DenseScans\.|^cli\.PlanOutputs\.(ADialect|ARefused|ProgramHeaders)|^reliability\.AtomicOutputs\.(PlanInterrupted|DemoInterrupted)|^reliability\.OutputSets\.DemoInterrupted|^cli\.UnscannedCli\.Refuse|^cli\.CompareLayeringCli\.|^reliability\.OutputSets\.(AWriteError|ASecondConcurrent)|^verify\.GateJointStep\.TheSameCellWithTooFew|^cli\.PlanCli\.ACalibrationOverTheRms|^report\.browser$|^cli\.Outputs\.TheReportOfAMillionPoint
 asan-build:
 	@scripts/install-deps --asan
 	@cmake --preset asan > /dev/null
