@@ -415,7 +415,8 @@ const std::vector<KeyDef>& keys() {
       {"laser.pulse_ns", "pulse width (ns; Table 1: 100); [0.001, 1000000] ns (picosecond to millisecond pulses)",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.pulse_ns = number(n, c, {0.001, 1e6, "ns"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.pulse_ns); }},
-      {"laser.pulse_mj", "single pulse energy (mJ; Table 1: at most 50), capped by power / rep rate; [0.0001, 1000] mJ",
+      {"laser.pulse_mj", "single pulse energy (mJ; Table 1: at most 50; the default 20 mJ at 50 kHz is the 1000 W source's full power), "
+       "capped by power / rep rate; [0.0001, 1000] mJ",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.process.laser.pulse_mj = number(n, c, {0.0001, 1000, "mJ"}); },
        [](const JobConfig& j) { return num(j.plan.process.laser.pulse_mj); }},
       {"laser.power_w", "maximum mean power of the source (W; section 3: 1000); [1, 50000] W (cleaning sources: 20 W-6 kW)",
@@ -700,6 +701,16 @@ const std::vector<KeyDef>& keys() {
       {"output.urscript_laser_ready_in", "URScript: the standard digital input waited on before the first laser-on; [-1, 7], -1: none",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.urscript_laser_ready_in = integer(n, c, -1, 7); },
        [](const JobConfig& j) { return num(j.output.urscript_laser_ready_in); }},
+      {"output.plan_json", "plan.json's layout: compact (one line, no indentation; the same keys and values, about 25 % smaller) or full "
+       "(indented, one value per line, for reading by eye)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) {
+         j.output.plan_json_compact = as_enum<bool>(n, c, {{"compact", true}, {"full", false}});
+       },
+       [](const JobConfig& j) { return std::string(j.output.plan_json_compact ? "compact" : "full"); }},
+      {"output.surface_ply", "also write surface.ply, the report's whole cloud (part frame, slice, coverage, standoff, unfolded "
+       "coordinates) beside plan.json, which `cleanpath report PLAN.json` needs to show the cloud again; true or false",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.output.surface_ply = as_bool(n, c); },
+       [](const JobConfig& j) { return std::string(j.output.surface_ply ? "true" : "false"); }},
   };
   return k;
 }

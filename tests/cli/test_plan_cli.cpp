@@ -53,7 +53,7 @@ TEST(PlanCli, WritesPlanJsonWithTheSchemaAndTrajectoryCsv) {
 }
 
 TEST(PlanCli, PrintDefaultJobListsEveryKey) {
-  const auto r = test::run_cli({"plan", "--print-default-job"});
+  const auto r = test::run_cli({"job", "--print-default"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* k : {"focal_mm", "normal_k", "transition_speed_factor", "chord_tol_mm", "rep_rate_khz", "h_mm"})
     EXPECT_NE(r.out.find(k), std::string::npos) << k;
@@ -222,7 +222,7 @@ TEST(PlanOutputs, ARefusedRerunLeavesNoProgramOfTheEarlierRunAndKeepsTheUsersFil
   EXPECT_EQ(test::read_bytes(out / "notes.txt"), "the operator's notes");
   for (const std::string& f : files_in(out)) EXPECT_EQ(f.find(".tmp-"), std::string::npos) << f;
   EXPECT_EQ(files_in(out), (std::vector<std::string>{".cleanpath-outputs", "notes.txt", "plan.json", "preview.png",
-                                                     "report.html", "scan.ply", "surface.ply", "trajectory.csv"}));
+                                                     "report.html", "scan.ply", "trajectory.csv"}));
 }
 
 TEST(PlanOutputs, ADialectOrModuleNoLongerProducedIsGone) {

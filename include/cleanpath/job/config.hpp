@@ -75,6 +75,8 @@ struct OutputConfig {
   int krl_laser_ready_in = 0;              ///< KRL $IN[n] waited on (0 none)
   int urscript_laser_out = 1;              ///< URScript standard digital output
   int urscript_laser_ready_in = -1;        ///< URScript standard digital input waited on (-1 none)
+  bool plan_json_compact = true;  ///< output.plan_json: compact (no whitespace; the same values) | full (indented)
+  bool surface_ply = false;       ///< output.surface_ply: write the report's cloud (surface.ply) beside plan.json
 };
 /// safety.*: the gate of verify/validation.hpp (head size from tool.*).
 struct SafetyConfig {
