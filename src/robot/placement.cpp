@@ -17,6 +17,7 @@
 #include <tuple>
 
 #include "cleanpath/core/error.hpp"
+#include "robot/pose.hpp"
 #include "cleanpath/core/file.hpp"
 #include "cleanpath/core/yaml_keys.hpp"
 #include "cleanpath/robot/calibration.hpp"
@@ -31,18 +32,8 @@ constexpr int kConfigs = 8;
 /// Margins beyond this buy nothing in the ranking (degrees).
 constexpr double kMarginCapDeg = 30;
 
-Eigen::Isometry3d rot_z(double a) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return t;
-}
-
-Eigen::Isometry3d pose_of(const Target& t) {
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.linear() = t.orientation.toRotationMatrix();
-  p.translation() = t.focus;
-  return p;
-}
+using robot_detail::pose_of;
+using robot_detail::rot_z;
 
 /// One target's screen at one pose: which arm configurations reach it, and for each the best
 /// solution's |J5| and limit margin (degrees; the solution with the largest min of the two).

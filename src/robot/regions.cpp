@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "cleanpath/core/error.hpp"
+#include "robot/pose.hpp"
 
 namespace cleanpath {
 namespace {
@@ -16,18 +17,8 @@ namespace {
 constexpr double kTwoPi = 2 * std::numbers::pi;
 constexpr double kDeg = std::numbers::pi / 180;
 
-Eigen::Isometry3d rot_z(double a) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return t;
-}
-
-Eigen::Isometry3d pose_of(const Target& t) {
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.linear() = t.orientation.toRotationMatrix();
-  p.translation() = t.focus;
-  return p;
-}
+using robot_detail::pose_of;
+using robot_detail::rot_z;
 
 /// The azimuth (part frame) that faces the robot: towards the robot base from the part axis.
 double facing_azimuth(const RobotSetup& setup) {
