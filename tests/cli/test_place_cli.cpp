@@ -15,7 +15,7 @@ namespace {
 TEST(PlaceCli, WritesAPlacementThatPlansAsANominalCellMarkedNotCalibrated) {
   test::TempDir dir;
   const std::string scan = (dir / "scan.ply").string();
-  ASSERT_EQ(test::run_cli({"-q", "synth", "radome", "-o", scan, "--points", "100000", "--views", "4", "--noise", "0.3",
+  ASSERT_EQ(test::run_cli({"-q", "synth", "radome", "-o", scan, "--points", "40000", "--views", "4", "--noise", "0.3",
                            "--pose", "random"})
                 .exit_code,
             0);
