@@ -30,10 +30,12 @@ test: build
 # paths lighter tests run under ASan too (PlanCli, PlanOutputs.Forced..., UnscannedCli.Skip...,
 # GateJointStep.TiltedHead..., PlanOffThePart, the plan/segment/align unit tests; PlaceCli for robot.test_placement), and the
 # viewer's browser test (JavaScript: nothing for ASan to see), robot.test_cell (four 150 k point
-# cells, 4 min under ASan; robot.Turntable runs the same paths on a small scan). They all run in `make test`.
+# cells, 4 min under ASan; robot.Turntable runs the same paths on a small scan), and three CLI
+# equivalence tests that plan twice and compare (Console.DemoStreams..., Cli.PlanAxis...,
+# Outputs.PlanJsonCompact...: the console and plan CLI tests run those paths under ASan). They all run in `make test`.
 # `make test-asan ASAN_SKIP=` runs everything (about 15 min on 2 cores). No `$` anchors in the list:
 # make expands `$|` (and a trailing `$`) when the recipe uses it, which broke the regex.
-ASAN_SKIP ?= ^cli\.Demo\.(Writes|Same|Plans|Failing)|^align\.AlignFormula\.|^align\.AlignSynth\.|^align\.AlignReal\.|^align\.AlignOutput\.SameRim|^verify\.Shapes/TrueCoverage\.|^verify\.DenseScans\.|^cli\.PlanOutputs\.(ADialect|ARefused|ProgramHeaders)|^reliability\.AtomicOutputs\.(PlanInterrupted|DemoInterrupted)|^reliability\.OutputSets\.DemoInterrupted|^cli\.UnscannedCli\.Refuse|^cli\.CompareLayeringCli\.|^reliability\.OutputSets\.(AWriteError|ASecondConcurrent)|^verify\.GateJointStep\.TheSameCellWithTooFew|^cli\.PlanCli\.ACalibrationOverTheRms|^robot\.test_placement|^report\.browser|^cli\.Outputs\.TheReportOfAMillionPoint|^robot\.test_cell
+ASAN_SKIP ?= ^cli\.Demo\.(Writes|Same|Plans|Failing)|^align\.AlignFormula\.|^align\.AlignSynth\.|^align\.AlignReal\.|^align\.AlignOutput\.SameRim|^verify\.Shapes/TrueCoverage\.|^verify\.DenseScans\.|^cli\.PlanOutputs\.(ADialect|ARefused|ProgramHeaders)|^reliability\.AtomicOutputs\.(PlanInterrupted|DemoInterrupted)|^reliability\.OutputSets\.DemoInterrupted|^cli\.UnscannedCli\.Refuse|^cli\.CompareLayeringCli\.|^reliability\.OutputSets\.(AWriteError|ASecondConcurrent)|^verify\.GateJointStep\.TheSameCellWithTooFew|^cli\.PlanCli\.ACalibrationOverTheRms|^robot\.test_placement|^report\.browser|^cli\.Outputs\.TheReportOfAMillionPoint|^robot\.test_cell|^cli\.Console\.DemoStreams|^cli\.Cli\.PlanAxisIsTheJobsAlignAxis|^cli\.Outputs\.PlanJsonCompactByDefault
 asan-build:
 	@scripts/install-deps --asan
 	@cmake --preset asan > /dev/null
