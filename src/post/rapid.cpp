@@ -306,9 +306,9 @@ class Writer {
       const double deg = !p_.turntable.present ? 0.0
                          : end                 ? p_.routines.back().targets.back().table_deg
                                                : p_.routines[r].targets.front().table_deg;
-      home_of_.push_back(home_key(deg));
-      if (!homes_.count(home_of_.back())) homes_[home_of_.back()] = deg;
-      home_index_[r] = home_of_.back();
+      const std::string name = home_key(deg);
+      homes_.emplace(name, deg);
+      home_index_[r] = name;
     }
   }
   std::string home_key(double deg) const {
@@ -420,7 +420,6 @@ class Writer {
   std::map<long long, std::string> speeds_;
   std::vector<std::vector<Block>> blocks_;
   std::map<std::string, double> homes_;          // jointtarget name -> table angle
-  std::vector<std::string> home_of_;
   std::map<std::size_t, std::string> home_index_;  // routine (size(): the end) -> its home jointtarget
 };
 
