@@ -114,6 +114,13 @@ void validate(const Program& p, const std::string& dialect, std::size_t max_iden
   }
 }
 
+Eigen::Isometry3d wobj_on_table(const Program& p, double table_deg) {
+  if (!p.turntable.present) return p.base_to_wobj;
+  const Eigen::Isometry3d& b = p.turntable.base_to_table;
+  return b * Eigen::AngleAxisd(table_deg * 3.14159265358979323846 / 180, Eigen::Vector3d::UnitZ()) * b.inverse() *
+         p.base_to_wobj;
+}
+
 std::string to_ascii(const std::string& s) {
   std::string o;
   for (std::size_t i = 0; i < s.size(); ++i) {

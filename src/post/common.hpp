@@ -29,6 +29,11 @@ bool is_identifier(std::string_view s, std::size_t max_len);
 /// quaternion, names that are not identifiers of at most `max_ident` characters.
 void validate(const Program& p, const std::string& dialect, std::size_t max_ident);
 
+/// The work object in the robot base with the turntable at `table_deg` (Program::turntable):
+/// base_to_table * Rz(table_deg) * base_to_table^-1 * base_to_wobj; base_to_wobj without a table.
+/// For dialects that cannot drive the table and place each routine's targets in a fixed frame.
+Eigen::Isometry3d wobj_on_table(const Program& p, double table_deg);
+
 /// Header comment lines split at newlines (a comment never spans lines). With `ascii`, bytes past
 /// 7-bit ASCII become '?' ("m²" becomes "m2"): RAPID and KRL files are not UTF-8 on the controller.
 /// (Program::warning first when set.)

@@ -79,15 +79,7 @@ std::vector<PostFile> write_krl(const Program& p) {
   // The work object of each routine: fixed without a turntable; the part at the routine's table
   // angle with one (the targets are in the part frame, the table holds that angle all routine).
   std::vector<Eigen::Isometry3d> bases;
-  for (const Routine& r : p.routines) {
-    if (!p.turntable.present) {
-      bases.push_back(p.base_to_wobj);
-      continue;
-    }
-    const Eigen::Isometry3d& b = p.turntable.base_to_table;
-    const double a = r.targets.front().table_deg * 3.14159265358979323846 / 180;
-    bases.push_back(b * Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()) * b.inverse() * p.base_to_wobj);
-  }
+  for (const Routine& r : p.routines) bases.push_back(post_detail::wobj_on_table(p, r.targets.front().table_deg));
   for (std::size_t k = 0; k < bases.size(); ++k) {
     if (!p.turntable.present && k > 0) break;
     src.push_back(fmt::format("  BASE_DATA[{}]={}", k + 1, frame_text(bases[k].translation(), Eigen::Quaterniond(bases[k].rotation()))));

@@ -46,10 +46,7 @@ PostFile write_urscript(const Program& p) {
   // expressed in the fixed work object (the part at that angle).
   const auto in_wobj = [&](const ProgramTarget& t) -> std::pair<Eigen::Vector3d, Eigen::Quaterniond> {
     if (!p.turntable.present) return {t.position, t.orientation};
-    const Eigen::Isometry3d& b = p.turntable.base_to_table;
-    const Eigen::Isometry3d turn =
-        p.base_to_wobj.inverse() * b * Eigen::AngleAxisd(t.table_deg * 3.14159265358979323846 / 180, Eigen::Vector3d::UnitZ()) *
-        b.inverse() * p.base_to_wobj;
+    const Eigen::Isometry3d turn = p.base_to_wobj.inverse() * post_detail::wobj_on_table(p, t.table_deg);
     return {turn * t.position, Eigen::Quaterniond(turn.rotation()) * t.orientation};
   };
   line(0, fmt::format("def {}():", p.name));
