@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/plan/head_clearance.hpp"
 #include "robot/pose.hpp"
 
 namespace cleanpath {
@@ -364,6 +365,7 @@ struct JointMove {
   Joints from, to;
   double from_table = 0, to_table = 0;  ///< table (or part) angle at either end
   bool via_home_turn = false;           ///< an operator's turn waits at the end of this move (at home)
+  bool from_home = false, to_home = false;
   std::string what;
 };
 
@@ -379,7 +381,7 @@ std::vector<JointMove> joint_moves(const RegionsResult& r, const RobotSetup& set
     const std::string name = fmt::format("region {}", spans[k].region + 1);
     if (k == 0) {
       // The table turns to the first angle during the move from home (the operator's part is at it).
-      moves.push_back({home, r.reach[first].joints, table ? 0.0 : a_first, a_first, false, "home -> " + name});
+      moves.push_back({home, r.reach[first].joints, table ? 0.0 : a_first, a_first, false, true, false, "home -> " + name});
       continue;
     }
     const std::size_t last = spans[k - 1].last_ok;
@@ -387,15 +389,16 @@ std::vector<JointMove> joint_moves(const RegionsResult& r, const RobotSetup& set
     const std::string prev = fmt::format("region {}", spans[k - 1].region + 1);
     if (starts_from_home(r, spans, k, table, model)) {
       // To home (the table turns meanwhile; an operator turns the part with the arm there), then out.
-      moves.push_back({r.reach[last].joints, home, a_last, table ? a_first : a_last, !table, prev + " -> home"});
-      moves.push_back({home, r.reach[first].joints, a_first, a_first, false, "home -> " + name});
+      moves.push_back({r.reach[last].joints, home, a_last, table ? a_first : a_last, !table, false, true, prev + " -> home"});
+      moves.push_back({home, r.reach[first].joints, a_first, a_first, false, true, false, "home -> " + name});
     } else {
-      moves.push_back({r.reach[last].joints, r.reach[first].joints, a_last, a_first, false, prev + " -> " + name});
+      moves.push_back(
+          {r.reach[last].joints, r.reach[first].joints, a_last, a_first, false, false, false, prev + " -> " + name});
     }
   }
   if (!spans.empty()) {
     const std::size_t last = spans.back().last_ok;
-    moves.push_back({r.reach[last].joints, home, r.table_angle(last), r.table_angle(last), false,
+    moves.push_back({r.reach[last].joints, home, r.table_angle(last), r.table_angle(last), false, false, true,
                      fmt::format("region {} -> home", spans.back().region + 1)});
   }
   return moves;
@@ -407,17 +410,15 @@ CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double man
   const RobotModel& model = robot_model(setup.model);
   const double rate = setup.turntable.speed_deg_s * kDeg;
   const bool table = setup.turntable.enabled;
-  const Joints home = joints_from_deg(setup.home_deg);
   CellMoves m;
   const std::vector<JointMove> moves = joint_moves(r, setup);
   if (!moves.empty()) m.home_moves = 1;  // the program's first MoveAbsJ home, from wherever the arm stands
   for (const JointMove& mv : moves) {
     const double arm = joint_move_time_s(model, mv.from, mv.to);
     const double turn = table ? std::abs(mv.to_table - mv.from_table) / rate : 0.0;
-    const bool homeward = mv.to == home, outward = mv.from == home;
-    if (homeward || outward) {
+    if (mv.to_home || mv.from_home) {
       m.home_s += std::max(arm, turn);  // the table turns meanwhile
-      if (homeward) ++m.home_moves;
+      if (mv.to_home) ++m.home_moves;
     } else {
       m.region_change_s += std::max(arm, turn);
     }
@@ -505,13 +506,7 @@ std::vector<std::string> joint_move_clearance(const RegionsResult& r, const Robo
       const Eigen::Isometry3d tcp = to_part * forward(robot, q) * setup.flange_to_tcp;
       const Eigen::Vector3d z = tcp.linear().col(2);
       const Eigen::Vector3d a0 = tcp.translation() - head.focal_mm * z;
-      const int k_max = std::max(1, static_cast<int>(std::ceil(head.length_mm / std::max(1.0, head.radius_mm))));
-      for (int k = 0; k <= k_max; ++k) {
-        const Eigen::Vector3d c = a0 - z * (head.length_mm * k / k_max);
-        const SurfaceModel::Projection pr = model.project(c);
-        const double d = (model.inside(c) ? -std::fabs(pr.signed_distance) : pr.signed_distance) - head.radius_mm;
-        worst = std::min(worst, d);
-      }
+      worst = std::min(worst, head_model_clearance(model, a0, -z, head.length_mm, head.radius_mm));
     }
     if (worst < clearance_mm)
       out.push_back(worst < -head.radius_mm

@@ -1,5 +1,7 @@
 #include "cleanpath/verify/validation.hpp"
 
+#include "cleanpath/plan/head_clearance.hpp"
+
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
@@ -109,13 +111,7 @@ SafetyReport check_plan(const PointCloud& cloud, const NeighbourIndex& index, co
                                                  p.clearance_mm)});
       else if (model) {
         // The head's body against the part's surface model, where the scan may have no point.
-        double mworst = 1e300;
-        for (int k = 0; k <= n_samples; ++k) {
-          const Eigen::Vector3d c = a0 + (a1 - a0) * (double(k) / n_samples);
-          const SurfaceModel::Projection pr = model->project(c);
-          const double d = (model->inside(c) ? -std::fabs(pr.signed_distance) : pr.signed_distance) - p.head_radius_mm;
-          mworst = std::min(mworst, d);
-        }
+        const double mworst = head_model_clearance(*model, a0, -t.tool_axis(), p.head_length_mm, p.head_radius_mm);
         if (mworst < p.clearance_mm)
           v.push_back({i, "clearance",
                        mworst < -p.head_radius_mm
