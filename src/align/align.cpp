@@ -11,6 +11,8 @@
 #include <numbers>
 #include <vector>
 
+#include <tbb/parallel_for.h>
+
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/log.hpp"
 #include "revolution.hpp"
@@ -300,12 +302,30 @@ Frame align(const PointCloud& cloud, const AlignParams& params) {
     for (std::size_t i = 0; i < pts.size(); i += fstride) few.push_back(pts[i]);
     align_detail::RevolutionOptions screen;
     screen.max_iterations = 10;
+    // The fits of the starts are independent: each group runs in parallel, and the winner is
+    // chosen in start order (the same choice whatever the thread count).
+    std::vector<RevolutionFit> fits(starts.size());
+    auto fit_starts = [&](std::size_t lo, std::size_t hi) {
+      tbb::parallel_for(lo, hi, [&](std::size_t c) {
+        fits[c] = align_detail::fit_revolution(few, starts[c], Eigen::Vector3d::Zero(), screen);
+      });
+    };
     bool have = false;
     double best_score = 1e300;
+    fit_starts(0, std::min<std::size_t>(3, starts.size()));
     for (std::size_t c = 0; c < starts.size(); ++c) {
-      // The net is only needed when no eigenvector start reached a clean fit.
-      if (c == 3 && best_score < 0.25 * params.max_revolution_rms_ratio) break;
-      const RevolutionFit fit = align_detail::fit_revolution(few, starts[c], Eigen::Vector3d::Zero(), screen);
+      // The net is only needed when no eigenvector start reached a clean fit: one with a rim, or
+      // one whose surface alone fixes the axis (a well-determined tilt: a revolved surface that is
+      // not a sphere has one axis, so no other start can fit it as well about another). Without
+      // the second case every scan whose rim is not clean (a stand, occlusion, a random pose) paid
+      // for 24 more screening fits, the better part of the stage.
+      if (c == 3) {
+        const bool clean = best.trimmed_rms_mm / std::max(best.mean_radius_mm, 1e-9) < 0.25 * params.max_revolution_rms_ratio;
+        const bool decided = clean && best.base_to_max_radius >= 0.8 && best.axis_sigma_rad <= kAmbiguousAxisRad;
+        if (best_score < 0.25 * params.max_revolution_rms_ratio || decided) break;
+        fit_starts(3, starts.size());
+      }
+      const RevolutionFit& fit = fits[c];
       const bool radome = fit.base_to_max_radius >= 0.8;
       // A clean planar rim perpendicular to the axis (rim_points > 0) decides between axes that fit
       // a near-spherical dome equally well (every axis through a sphere's centre does).

@@ -38,6 +38,9 @@
 #include <cstdint>
 #include <numbers>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "revolution.hpp"
 
 namespace cleanpath::align_detail {
@@ -45,6 +48,8 @@ namespace {
 
 constexpr int kAzimuthSectors = 72;
 constexpr double kHuber = 3.0;
+/// evaluate() works in blocks of this many points (its sums are per block, then in block order).
+constexpr std::size_t kEvalBlock = 4096;
 
 /// p-quantile (0..1) of v (copied; nth_element is deterministic for the same input).
 double quantile(std::vector<double> v, double q) {
@@ -114,34 +119,52 @@ Eval evaluate(const std::vector<Eigen::Vector3d>& pts, const Basis& b, const Set
     ev.z.resize(n);
     ev.phi.resize(n);
   }
-  // Tridiagonal normal equations of the weighted spline fit, plus the smoothing penalty.
+  // Tridiagonal normal equations of the weighted spline fit (diagonal, upper diagonal, right-hand
+  // side), summed per block of kEvalBlock points in parallel and then over the blocks in block
+  // order: the same sums, bit for bit, whatever the thread count.
+  const std::size_t blocks = (n + kEvalBlock - 1) / kEvalBlock;
+  std::vector<double> part(blocks * 3 * static_cast<std::size_t>(K), 0.0);
+  tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t blk) {
+    double* dg = part.data() + blk * 3 * static_cast<std::size_t>(K);
+    double* up = dg + K;
+    double* rh = up + K;
+    const std::size_t end = std::min(n, (blk + 1) * kEvalBlock);
+    for (std::size_t i = blk * kEvalBlock; i < end; ++i) {
+      const Eigen::Vector3d d = pts[i] - p;
+      const double z = d.dot(a);
+      const double r = (d - z * a).norm();
+      const double zh = (z - s.zc) * s.scale;
+      const double phi = std::atan2(zh, r);
+      rho[i] = std::hypot(r, zh);
+      // Beyond the end knots the spline continues linearly (f < 0 or f > 1): a trial axis that
+      // moves points past the knot range is not penalised for it (clamping made the cost stick to
+      // the axis the knots were placed for).
+      const double t = (phi - s.phi0) / s.dphi;
+      const int k = std::clamp(static_cast<int>(std::floor(t)), 0, K - 2);
+      const double f = t - k;
+      knot[i] = k;
+      frac[i] = f;
+      const double w2 = s.weight[i] * s.weight[i];
+      dg[k] += w2 * (1 - f) * (1 - f);
+      up[k] += w2 * (1 - f) * f;
+      dg[k + 1] += w2 * f * f;
+      rh[k] += w2 * (1 - f) * rho[i];
+      rh[k + 1] += w2 * f * rho[i];
+      if (keep_geometry) {
+        ev.r[i] = r;
+        ev.z[i] = z;
+        ev.phi[i] = phi;
+      }
+    }
+  });
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(K, K);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(K);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d d = pts[i] - p;
-    const double z = d.dot(a);
-    const double r = (d - z * a).norm();
-    const double zh = (z - s.zc) * s.scale;
-    const double phi = std::atan2(zh, r);
-    rho[i] = std::hypot(r, zh);
-    // Beyond the end knots the spline continues linearly (f < 0 or f > 1): a trial axis that moves
-    // points past the knot range is not penalised for it (clamping made the cost stick to the
-    // axis the knots were placed for).
-    const double t = (phi - s.phi0) / s.dphi;
-    const int k = std::clamp(static_cast<int>(std::floor(t)), 0, K - 2);
-    const double f = t - k;
-    knot[i] = k;
-    frac[i] = f;
-    const double w2 = s.weight[i] * s.weight[i];
-    A(k, k) += w2 * (1 - f) * (1 - f);
-    A(k, k + 1) += w2 * (1 - f) * f;
-    A(k + 1, k + 1) += w2 * f * f;
-    rhs[k] += w2 * (1 - f) * rho[i];
-    rhs[k + 1] += w2 * f * rho[i];
-    if (keep_geometry) {
-      ev.r[i] = r;
-      ev.z[i] = z;
-      ev.phi[i] = phi;
+  for (std::size_t blk = 0; blk < blocks; ++blk) {
+    const double* dg = part.data() + blk * 3 * static_cast<std::size_t>(K);
+    for (int k = 0; k < K; ++k) {
+      A(k, k) += dg[k];
+      if (k + 1 < K) A(k, k + 1) += dg[K + k];
+      rhs[k] += dg[2 * K + k];
     }
   }
   for (int k = 0; k + 1 < K; ++k) A(k + 1, k) = A(k, k + 1);
@@ -154,11 +177,13 @@ Eval evaluate(const std::vector<Eigen::Vector3d>& pts, const Basis& b, const Set
   A.diagonal().array() += 1e-12 * (1.0 + A.diagonal().maxCoeff());
   ev.coef = A.ldlt().solve(rhs);
   ev.residual.resize(n + s.rim.size());
-  for (std::size_t i = 0; i < n; ++i) {
-    const int k = knot[i];
-    const double f = frac[i];
-    ev.residual[i] = s.weight[i] * (rho[i] - ((1 - f) * ev.coef[k] + f * ev.coef[k + 1]));
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kEvalBlock), [&](const tbb::blocked_range<std::size_t>& R) {
+    for (std::size_t i = R.begin(); i < R.end(); ++i) {
+      const int k = knot[i];
+      const double f = frac[i];
+      ev.residual[i] = s.weight[i] * (rho[i] - ((1 - f) * ev.coef[k] + f * ev.coef[k + 1]));
+    }
+  });
   if (!s.rim.empty()) {
     std::vector<double> h(s.rim.size());
     double mean = 0;
