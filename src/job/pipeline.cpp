@@ -225,8 +225,9 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   const CoverageParams cp = coverage_params(job);
   // Coverage and its per-layer (by height) and apex band (top 5 % of the height) shares of the
   // measured area.
+  const CoverageSamples coverage_on = coverage_samples(r.part, *r.model);  // the same for both verifications
   const auto verify_coverage = [&] {
-    r.coverage = simulate_coverage(r.part, *r.model, r.plan.path, cp);
+    r.coverage = simulate_coverage(r.part, *r.model, coverage_on, r.plan.path, cp);
     const SurfaceSamples& ss = r.coverage.samples;
     const auto& layers = r.slices.layers;
     std::vector<double> n(layers.size(), 0.0), c(layers.size(), 0.0);

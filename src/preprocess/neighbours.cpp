@@ -408,12 +408,13 @@ struct NeighbourIndex::Impl {
     get_tree().findNeighbors(set, q, nanoflann::SearchParams());
   }
 
-  void tree_radius(const double* q, double r, std::uint32_t exclude, std::vector<Neighbour>& out) const {
+  void tree_radius(const double* q, double r, std::uint32_t exclude, std::vector<Neighbour>& out,
+                   bool sorted = true) const {
     out.clear();
     if (!(r >= 0) || n == 0) return;
     ExactRadiusSet set(r * r, exclude, idx.data(), out);
     get_tree().findNeighbors(set, q, nanoflann::SearchParams());
-    std::sort(out.begin(), out.end(), nb_less);
+    if (sorted) std::sort(out.begin(), out.end(), nb_less);
   }
 
   /// s.d2[0, m) = squared distances from q to the m gathered candidates (vectorised).
@@ -803,6 +804,10 @@ std::vector<Neighbour> NeighbourIndex::radius(const Eigen::Vector3d& q, double r
   std::vector<Neighbour> out;
   impl_->tree_radius(q.data(), r, kNoIndex, out);
   return out;
+}
+
+void NeighbourIndex::radius_unordered(const Eigen::Vector3d& q, double r, std::vector<Neighbour>& out) const {
+  impl_->tree_radius(q.data(), r, kNoIndex, out, false);
 }
 
 void NeighbourIndex::for_each_knn(std::size_t k, const Visitor& visit, Progress* progress) const {

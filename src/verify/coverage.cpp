@@ -105,9 +105,11 @@ std::vector<std::uint16_t> footprint_counts(const PointCloud& samples, const Nei
   tbb::parallel_for(tbb::blocked_range<int>(0, passes, 1), [&](const auto& rr) {
     for (int pi = rr.begin(); pi < rr.end(); ++pi) {
       auto& hv = hits[static_cast<std::size_t>(pi)];
+      std::vector<Neighbour> found;
       for (std::size_t f = first[static_cast<std::size_t>(pi)]; f < fps.size() && fps[f].pass == pi; ++f) {
         const Footprint& fp = fps[f];
-        for (const Neighbour& nb : index.radius(fp.o, fp.reach)) {
+        index.radius_unordered(fp.o, fp.reach, found);
+        for (const Neighbour& nb : found) {
           const Eigen::Vector3d p = samples.positions[nb.index].cast<double>();
           const Eigen::Vector3d v = p - fp.o;
           const double ay = v.dot(fp.y), az = v.dot(fp.z);
@@ -144,20 +146,38 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const NeighbourIndex& 
   return simulate_coverage(cloud, model, path, prm);
 }
 
+CoverageSamples coverage_samples(const PointCloud& cloud, const SurfaceModel& model) {
+  CoverageSamples cs;
+  cs.samples = model.sample(std::clamp(model.spacing_mm(), 2.0, 5.0));
+  cs.cloud.positions = cs.samples.positions;
+  cs.cloud.normals = cs.samples.normals;
+  cs.index = std::make_shared<const NeighbourIndex>(cs.cloud);
+  cs.nearest.assign(cloud.size(), 0);
+  if (!cs.cloud.empty())
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), 4096), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i)
+        cs.nearest[i] = cs.index->knn(cloud.positions[i].cast<double>(), 1).front().index;
+    });
+  return cs;
+}
+
 CoverageResult simulate_coverage(const PointCloud& cloud, const SurfaceModel& model,
+                                 const Path& path, const CoverageParams& prm) {
+  return simulate_coverage(cloud, model, coverage_samples(cloud, model), path, prm);
+}
+
+CoverageResult simulate_coverage(const PointCloud& cloud, const SurfaceModel& model, const CoverageSamples& prepared,
                                  const Path& path, const CoverageParams& prm) {
   CoverageResult res;
   const std::size_t n = cloud.size();
+  if (prepared.nearest.size() != n || !prepared.index)
+    fail(fmt::format("simulate_coverage: samples prepared for {} points, the cloud has {}", prepared.nearest.size(), n));
   const auto& ts = path.targets;
-  // The model's area samples, about the scan's own spacing apart (2..5 mm).
-  res.samples = model.sample(std::clamp(model.spacing_mm(), 2.0, 5.0));
+  res.samples = prepared.samples;
   const SurfaceSamples& ss = res.samples;
-  PointCloud sc;
-  sc.positions = ss.positions;
-  sc.normals = ss.normals;
-  const NeighbourIndex si(sc);
+  const PointCloud& sc = prepared.cloud;
   std::vector<float> depth;
-  res.sample_count = footprint_counts(sc, si, path, prm, &depth);
+  res.sample_count = footprint_counts(sc, *prepared.index, path, prm, &depth);
   const std::size_t m = sc.size();
   double covered = 0, over = 0, covered_all = 0;
   for (std::size_t i = 0; i < m; ++i) {
@@ -178,15 +198,11 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const SurfaceModel& mo
   // Per cloud point, the count and depth of its nearest sample (the report's colours).
   res.count.assign(n, 0);
   res.standoff_mm.assign(n, std::numeric_limits<float>::quiet_NaN());
-  if (m > 0) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i < r.end(); ++i) {
-        const auto nb = si.knn(cloud.positions[i].cast<double>(), 1);
-        res.count[i] = res.sample_count[nb.front().index];
-        res.standoff_mm[i] = depth[nb.front().index];
-      }
-    });
-  }
+  if (m > 0)
+    for (std::size_t i = 0; i < n; ++i) {
+      res.count[i] = res.sample_count[prepared.nearest[i]];
+      res.standoff_mm[i] = depth[prepared.nearest[i]];
+    }
 
   // Largest gap: 2 x the distance from an uncovered measured sample to the nearest covered one.
   std::size_t ncov = 0, nmeas = 0;

@@ -93,6 +93,10 @@ class NeighbourIndex {
   std::vector<Neighbour> knn(const Eigen::Vector3d& q, std::size_t k) const;
   /// Every point with distance <= r from q, sorted by (dist2, index). r < 0 gives nothing.
   std::vector<Neighbour> radius(const Eigen::Vector3d& q, double r) const;
+  /// The same points into `out` (cleared first) in the tree's traversal order: deterministic for
+  /// the same index and query, but not sorted. For callers that only test each point (no sort, and
+  /// no allocation once `out` has grown: the coverage footprints query ~10^4 times per plan).
+  void radius_unordered(const Eigen::Vector3d& q, double r, std::vector<Neighbour>& out) const;
 
   /// Called once per indexed point i with its neighbours (sorted, self excluded). Called from
   /// several threads at once, each i exactly once, in no particular order.

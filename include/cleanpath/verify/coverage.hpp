@@ -29,6 +29,7 @@
 // model normal, and `target_measured` whether the scan measured the surface under it. Nothing is
 // "unmeasured and not judged": a target far from every scan point is judged against the model.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -102,9 +103,25 @@ inline constexpr std::size_t kListedPatches = 10;
 std::vector<std::uint16_t> footprint_counts(const PointCloud& samples, const NeighbourIndex& sample_index, const Path& path,
                                             const CoverageParams& params, std::vector<float>* depth = nullptr);
 
+/// What the coverage of any path on one model needs that does not depend on the path: the model's
+/// area samples (about the scan's spacing apart, 2..5 mm), an index over them, and each part-cloud
+/// point's nearest sample (the report colours). Built once per model: the pipeline verifies twice
+/// (before and after the touch-up pass), and the samples, their index and the 10^5..10^6 nearest-
+/// sample queries were half of each verification.
+struct CoverageSamples {
+  SurfaceSamples samples;
+  PointCloud cloud;                        ///< the samples' positions and normals
+  std::shared_ptr<const NeighbourIndex> index;  ///< over `cloud`
+  std::vector<std::uint32_t> nearest;      ///< per part-cloud point: its nearest sample
+};
+CoverageSamples coverage_samples(const PointCloud& part_cloud, const SurfaceModel& model);
+
 /// Coverage and target quality against `model` (file comment; part_cloud: the cloud the model was
 /// fitted to, for the per-point report colours). Deterministic whatever the thread count.
 CoverageResult simulate_coverage(const PointCloud& part_cloud, const SurfaceModel& model,
+                                 const Path& path, const CoverageParams& params);
+/// The same on samples made once by coverage_samples(part_cloud, model).
+CoverageResult simulate_coverage(const PointCloud& part_cloud, const SurfaceModel& model, const CoverageSamples& samples,
                                  const Path& path, const CoverageParams& params);
 /// The same with the model fitted to part_cloud with default parameters.
 CoverageResult simulate_coverage(const PointCloud& part_cloud, const NeighbourIndex& index, const Path& path,
