@@ -39,7 +39,7 @@ LocalPlane robust_plane_of(const PointCloud& cloud, const std::vector<Neighbour>
 SurfaceProbe::SurfaceProbe(const PointCloud& cloud, const NeighbourIndex& index, const CleaningPointParams& params)
     : cloud_(cloud), index_(index), params_(params) {
   if (cloud.size() < 6) fail("cleaning points need at least 6 surface points");
-  spacing_ = std::max(median_nn_spacing(cloud, 4000), 1e-6);
+  spacing_ = std::max(median_nn_spacing(cloud, index, 4000), 1e-6);
   axial_radius_ = axial_radius(cloud);
 }
 

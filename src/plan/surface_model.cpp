@@ -117,7 +117,7 @@ SurfaceModel::SurfaceModel(const PointCloud& cloud, const NeighbourIndex& index,
   if (n < 20) fail("the surface model needs at least 20 points");
   if (!(prm.bridge_gap_mm >= 0) || !std::isfinite(prm.bridge_gap_mm))
     fail(fmt::format("plan.bridge_gap_mm = {} is out of range: must be >= 0", prm.bridge_gap_mm));
-  spacing_ = std::max(median_nn_spacing(cloud, 4000), 1e-3);
+  spacing_ = std::max(median_nn_spacing(cloud, index, 4000), 1e-3);
   gap_mm_ = std::max(0.5 * prm.bridge_gap_mm, 3 * spacing_);
   h_ = prm.profile_step_mm > 0 ? prm.profile_step_mm : std::clamp(2 * spacing_, 3.0, 10.0);
 

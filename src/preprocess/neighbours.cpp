@@ -839,10 +839,16 @@ KnnTable NeighbourIndex::knn_all(std::size_t k, Progress* progress) const {
 }
 
 double median_nn_spacing(const PointCloud& cloud, std::size_t max_queries) {
+  if (cloud.size() < 2 || max_queries == 0) return 0.0;
+  return median_nn_spacing(cloud, NeighbourIndex(cloud), max_queries);
+}
+
+double median_nn_spacing(const PointCloud& cloud, const NeighbourIndex& index, std::size_t max_queries) {
   const std::size_t n = cloud.size();
   const std::size_t m = std::min(max_queries, n);
   if (n < 2 || m == 0) return 0.0;
-  const NeighbourIndex index(cloud);
+  if (index.size() != n)
+    fail(fmt::format("median_nn_spacing: the index has {} points, the cloud {}", index.size(), n));
   std::vector<double> d(m);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 1024), [&](const auto& r) {
     for (std::size_t j = r.begin(); j < r.end(); ++j) {

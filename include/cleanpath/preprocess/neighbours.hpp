@@ -123,5 +123,9 @@ class NeighbourIndex {
 /// Median distance from a point to its nearest other point (mm), over up to `max_queries` points
 /// chosen deterministically (evenly strided); 0 for fewer than 2 points.
 double median_nn_spacing(const PointCloud& cloud, std::size_t max_queries = 100000);
+/// The same with `index` already built over `cloud` (the same value: the distances are exact). The
+/// surface model and every surface probe used to build an index of their own just for this (13
+/// index builds of the part per demo plan).
+double median_nn_spacing(const PointCloud& cloud, const NeighbourIndex& index, std::size_t max_queries = 100000);
 
 }  // namespace cleanpath
