@@ -208,16 +208,34 @@ CoverageResult simulate_coverage(const PointCloud& cloud, const SurfaceModel& mo
   std::size_t ncov = 0, nmeas = 0;
   for (std::size_t i = 0; i < m; ++i) ncov += res.sample_count[i] > 0, nmeas += ss.measured[i] != 0;
   if (ncov > 0) {
-    PointCloud cov;
-    for (std::size_t i = 0; i < m; ++i)
-      if (res.sample_count[i]) cov.positions.push_back(sc.positions[i]);
-    const NeighbourIndex ci(cov);
+    // The nearest covered sample: among the sample's own nearest samples (sorted by distance, so
+    // the first covered one is the nearest covered sample, exactly) for the usual small gap; an
+    // index of the covered samples only for the samples deep inside a large one.
+    constexpr std::size_t kNear = 32;
     std::vector<double> gap(m, 0.0);
+    std::vector<char> deep(m, 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 4096), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i < r.end(); ++i)
-        if (!res.sample_count[i] && ss.measured[i])
-          gap[i] = std::sqrt(ci.knn(sc.positions[i].cast<double>(), 1).front().dist2);
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        if (res.sample_count[i] || !ss.measured[i]) continue;
+        deep[i] = 1;
+        for (const Neighbour& nb : prepared.index->knn(sc.positions[i].cast<double>(), kNear))
+          if (res.sample_count[nb.index]) {
+            gap[i] = std::sqrt(nb.dist2);
+            deep[i] = 0;
+            break;
+          }
+      }
     });
+    if (std::find(deep.begin(), deep.end(), 1) != deep.end()) {
+      PointCloud cov;
+      for (std::size_t i = 0; i < m; ++i)
+        if (res.sample_count[i]) cov.positions.push_back(sc.positions[i]);
+      const NeighbourIndex ci(cov);
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m, 4096), [&](const auto& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          if (deep[i]) gap[i] = std::sqrt(ci.knn(sc.positions[i].cast<double>(), 1).front().dist2);
+      });
+    }
     res.max_gap_mm = 2 * *std::max_element(gap.begin(), gap.end());
   } else if (nmeas > 0) {
     const Aabb b = bounding_box(cloud);
