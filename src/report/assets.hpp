@@ -7,7 +7,7 @@
 namespace cleanpath::report::detail {
 
 /// viewer/src/shell.html: the page with @CLEANPATH_TITLE@, @CLEANPATH_VERSION@, @CLEANPATH_PLAN@,
-/// @CLEANPATH_CLOUD@ and @CLEANPATH_BUNDLE@ to fill in.
+/// @CLEANPATH_TARGETS@, @CLEANPATH_CLOUD@ and @CLEANPATH_BUNDLE@ to fill in.
 std::string_view viewer_shell();
 /// The minified viewer bundle (no "</script" inside).
 std::string_view viewer_bundle();

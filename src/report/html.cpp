@@ -6,9 +6,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <numeric>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/file.hpp"
@@ -151,16 +156,176 @@ nlohmann::json cloud_block(const ReportCloud& c, std::size_t total) {
   return j;
 }
 
-// The page's copy of the plan: every target's fractional numbers rounded to 1e-4 (mm, degrees, unit
-// vectors, quaternions; the viewer shows at most 4 decimals), about 40 % of the text of the
-// targets. plan.json itself keeps every digit.
-void round_target_numbers(nlohmann::json& v) {
+// The keys of a target the page leaves out: the viewer shows none of them (plan.json has them).
+constexpr const char* kDroppedTargetKeys[] = {"slice",     "fine",     "measured", "standoff_mm",
+                                              "reachable", "roll_deg", "dwell_s",  "touch_up"};
+
+// Target keys that go to the page as columns (viewer/src/data.js documents the layout). Numbers as
+// float32 (7 significant digits: 0.0001 mm at 2 m, where the viewer shows 0.01 mm, 4 decimals of a
+// quaternion, 0.01 deg of a joint), integers as 16 or 32 bits, booleans as bytes.
+enum class ColumnType { f32, integer, string, boolean };
+struct ColumnSpec {
+  const char* key;
+  ColumnType type;
+  std::size_t width;  // numbers per target (f32 only; 1 = a number, else an array of that size)
+};
+constexpr ColumnSpec kTargetColumns[] = {
+    {"index", ColumnType::integer, 1},      {"kind", ColumnType::string, 1},
+    {"layer", ColumnType::integer, 1},      {"region", ColumnType::integer, 1},
+    {"laser", ColumnType::boolean, 1},      {"speed_mm_s", ColumnType::f32, 1},
+    {"position", ColumnType::f32, 3},       {"quaternion", ColumnType::f32, 4},
+    {"position_part", ColumnType::f32, 3},  {"tool_point_part", ColumnType::f32, 3},
+    {"tool_axis_part", ColumnType::f32, 3}, {"joints_deg", ColumnType::f32, 6},
+    {"table_deg", ColumnType::f32, 1},
+};
+
+bool fits_f32(const nlohmann::json& v) {
+  if (!v.is_number()) return false;
+  const double x = v.get<double>();
+  return std::isfinite(x) && std::isfinite(static_cast<float>(x));
+}
+
+// Whether `v` can be a value of column `c` (else the target keeps it as JSON, "extra").
+bool fits(const ColumnSpec& c, const nlohmann::json& v) {
+  switch (c.type) {
+    case ColumnType::f32:
+      if (c.width == 1) return fits_f32(v);
+      return v.is_array() && v.size() == c.width && std::all_of(v.begin(), v.end(), fits_f32);
+    case ColumnType::integer:  // INT32_MIN is the 32-bit column's "absent"
+      if (v.is_number_unsigned()) return v.get<std::uint64_t>() <= std::uint64_t{std::numeric_limits<std::int32_t>::max()};
+      return v.is_number_integer() && v.get<std::int64_t>() > std::numeric_limits<std::int32_t>::min() &&
+             v.get<std::int64_t>() <= std::numeric_limits<std::int32_t>::max();
+    case ColumnType::string: return v.is_string();
+    case ColumnType::boolean: return v.is_boolean();
+  }
+  return false;
+}
+
+// Fractional numbers rounded to 1e-4 (the viewer shows at most 4 decimals): for the few target
+// values that do not fit a column and stay JSON.
+void round_numbers(nlohmann::json& v) {
   if (v.is_number_float()) {
     const double x = v.get<double>();
     if (std::isfinite(x) && std::abs(x) < 1e11) v = std::round(x * 1e4) / 1e4;
   } else if (v.is_array() || v.is_object()) {
-    for (auto& e : v) round_target_numbers(e);
+    for (auto& e : v) round_numbers(e);
   }
+}
+
+// The value a column gives the viewer for a target's `v` (which fits(c, v)): numbers at float32.
+nlohmann::json column_value(const ColumnSpec& c, const nlohmann::json& v) {
+  if (c.type != ColumnType::f32) return v;
+  if (c.width == 1) return double(static_cast<float>(v.get<double>()));
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& x : v) a.push_back(double(static_cast<float>(x.get<double>())));
+  return a;
+}
+
+// The targets block of the page: the plan's targets as columns, a column per key of kTargetColumns
+// that some target has, with an "absent" sentinel for the targets without it (so a missing key
+// stays missing: an uncalibrated plan has no joints, an unreachable target neither).
+nlohmann::json targets_block(const nlohmann::json& targets) {
+  const std::size_t n = targets.size();
+  nlohmann::json columns = nlohmann::json::array();
+  // Per target, the keys a column took (the rest goes to "extra").
+  std::vector<std::vector<const char*>> taken(n);
+  for (const ColumnSpec& c : kTargetColumns) {
+    std::vector<std::optional<nlohmann::json>> v(n);  // the column's value per target, if any
+    bool any = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto it = targets[i].find(c.key);
+      if (it != targets[i].end() && fits(c, *it)) {
+        v[i] = column_value(c, *it);
+        any = true;
+      }
+    }
+    if (!any) continue;
+    nlohmann::json col = {{"key", c.key}};
+    // A scalar key with at most 255 different values (the kinds; a plan's few speeds, table angles,
+    // layers, regions) as uint8 codes into the list of its values (255 = absent): 1 byte a target.
+    // Strings past the 255th different one stay JSON.
+    std::vector<nlohmann::json> values;
+    std::map<nlohmann::json, std::uint8_t> code;
+    if (c.width == 1 && c.type != ColumnType::boolean) {
+      for (std::size_t i = 0; i < n && values.size() <= 255; ++i)
+        if (v[i] && code.try_emplace(*v[i], static_cast<std::uint8_t>(values.size())).second) values.push_back(*v[i]);
+      if (values.size() > 255 && c.type == ColumnType::string) {
+        values.pop_back();
+        code.clear();
+        for (std::size_t k = 0; k < values.size(); ++k) code.emplace(values[k], static_cast<std::uint8_t>(k));
+        for (auto& x : v)
+          if (x && !code.contains(*x)) x.reset();
+      }
+    }
+    bool sequence = c.type == ColumnType::integer;  // every target's value its own place (index)
+    for (std::size_t i = 0; i < n && sequence; ++i) sequence = v[i] && *v[i] == i;
+    if (sequence) {
+      col["type"] = "seq";
+    } else if (!values.empty() && values.size() <= 255) {
+      std::vector<std::uint8_t> d(n, 255);
+      for (std::size_t i = 0; i < n; ++i)
+        if (v[i]) d[i] = code.at(*v[i]);
+      col["type"] = "dict8";
+      col["values"] = values;
+      col["data"] = base64_of(d);
+    } else if (c.type == ColumnType::f32) {  // NaN (never a JSON number) = absent
+      std::vector<float> d(n * c.width, std::numeric_limits<float>::quiet_NaN());
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!v[i]) continue;
+        if (c.width == 1)
+          d[i] = static_cast<float>(v[i]->get<double>());
+        else
+          for (std::size_t k = 0; k < c.width; ++k) d[i * c.width + k] = static_cast<float>((*v[i])[k].get<double>());
+      }
+      col["type"] = c.width == 1 ? "f32" : fmt::format("f32x{}", c.width);
+      col["data"] = base64_of(d);
+    } else if (c.type == ColumnType::integer) {  // 16 bits when all fit (-32768 = absent), else 32 (INT32_MIN)
+      std::vector<std::int32_t> d(n, std::numeric_limits<std::int32_t>::min());
+      bool narrow = true;
+      for (std::size_t i = 0; i < n; ++i)
+        if (v[i]) {
+          d[i] = static_cast<std::int32_t>(v[i]->get<std::int64_t>());
+          narrow = narrow && d[i] > -32768 && d[i] <= 32767;
+        }
+      if (narrow) {
+        std::vector<std::int16_t> d16(n, -32768);
+        for (std::size_t i = 0; i < n; ++i)
+          if (v[i]) d16[i] = static_cast<std::int16_t>(d[i]);
+        col["type"] = "i16";
+        col["data"] = base64_of(d16);
+      } else {
+        col["type"] = "i32";
+        col["data"] = base64_of(d);
+      }
+    } else {  // booleans: 0 false, 1 true, 255 absent
+      std::vector<std::uint8_t> d(n, 255);
+      for (std::size_t i = 0; i < n; ++i)
+        if (v[i]) d[i] = v[i]->get<bool>() ? 1 : 0;
+      col["type"] = "bool8";
+      col["data"] = base64_of(d);
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (v[i]) taken[i].push_back(c.key);
+    columns.push_back(std::move(col));
+  }
+  // Whatever no column holds (keys the viewer does not know, values of another type), as JSON.
+  nlohmann::json extra = nlohmann::json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    nlohmann::json rest = nlohmann::json::object();
+    for (const auto& [k, val] : targets[i].items()) {
+      const auto is = [&](const char* x) { return k == x; };
+      if (std::any_of(std::begin(kDroppedTargetKeys), std::end(kDroppedTargetKeys), is) ||
+          std::any_of(taken[i].begin(), taken[i].end(), is))
+        continue;
+      rest[k] = val;
+    }
+    if (rest.empty()) continue;
+    round_numbers(rest);
+    extra.push_back({i, std::move(rest)});
+  }
+  nlohmann::json j = {{"n", n}, {"columns", std::move(columns)}};
+  if (!extra.empty()) j["extra"] = std::move(extra);
+  return j;
 }
 
 // Fills the shell's @NAME@ markers (found in the shell only, never in the inserted text).
@@ -301,19 +466,14 @@ std::string report_html(const nlohmann::json& plan, const ReportCloud& cloud, co
   const ReportCloud shown = subsample(cloud, options.max_points);
   const std::string title = options.title.empty() ? std::string("cleanpath report") : options.title;
   std::string bundle(detail::viewer_bundle());
-  nlohmann::json shown_plan = plan;
-  if (shown_plan.contains("targets")) {
-    // The page's copy holds what the viewer shows of a target (its info panel: index, kind, layer,
-    // region, laser, speed, the poses, the joints); plan.json has the rest.
-    for (auto& t : shown_plan["targets"])
-      if (t.is_object())
-        for (const char* k : {"slice", "fine", "measured", "standoff_mm", "reachable", "roll_deg", "dwell_s", "touch_up"})
-          t.erase(k);
-    round_target_numbers(shown_plan["targets"]);
-  }
+  // The page's copy of the plan without its targets, which go as columns (the viewer puts them back).
+  nlohmann::json shown_plan = nlohmann::json::object();
+  for (const auto& [k, v] : plan.items())
+    if (k != "targets") shown_plan[k] = v;
   return fill(detail::viewer_shell(), {{"CLEANPATH_TITLE", html_escape(title)},
                                        {"CLEANPATH_VERSION", CLEANPATH_VERSION},
                                        {"CLEANPATH_PLAN", script_json(shown_plan)},
+                                       {"CLEANPATH_TARGETS", script_json(targets_block(plan["targets"]))},
                                        {"CLEANPATH_CLOUD", script_json(cloud_block(shown, cloud.size()))},
                                        {"CLEANPATH_BUNDLE", std::move(bundle)}});
 }

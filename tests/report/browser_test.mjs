@@ -11,7 +11,10 @@
 //    pan and zoom move the picture.
 // 5. The unfolded map canvas is drawn; the "</script>" string in the job block is shown as text,
 //    not run.
-// 6. The verdict banner is at the top, in view without scrolling: PASS for the fixture; REFUSED (in
+// 6. A calibrated plan (robot poses, tool points, joints on some targets, table angles on some):
+//    every target's info panel shows plan.json's numbers within the shown decimals, and the
+//    viewer's decoded targets are plan.json's at float32 with the same keys (missing stays missing).
+// 7. The verdict banner is at the top, in view without scrolling: PASS for the fixture; REFUSED (in
 //    another colour) for the same plan marked refused, with its violations by program target name
 //    (12, then "N more in plan.json"), the part turns and the notes.
 // Exit 0 all passed, 1 a check failed, 77 skipped (no chromium on this machine).
@@ -159,10 +162,7 @@ try {
   await page.selectOption('#coloring', 'slice');
 
   // Layer toggle: layer 0's first target is drawn, then hidden with its layer.
-  const t0 = await page.evaluate(() => {
-    const plan = JSON.parse(document.getElementById('cleanpath-plan').textContent);
-    return plan.targets.findIndex((t) => t.layer === 0 && t.kind === 'clean');
-  });
+  const t0 = JSON.parse(readFileSync(join(work, 'plan.json'), 'utf8')).targets.findIndex((t) => t.layer === 0 && t.kind === 'clean');
   check(t0 >= 0 && (await page.evaluate((j) => window.cleanpathViewer.screenOf(j), t0)) !== null, 'layer 0 target is drawn');
   const before = await shot();
   await page.locator('#layers input[data-value="0"]').uncheck();
@@ -227,6 +227,78 @@ try {
   const dm = await diff(m0, m1);
   check(dm > 0, 'marking uncovered points changes the unfolded map', `${(100 * dm).toFixed(3)} % of pixels changed`);
   await page.screenshot({ path: join(work, 'page.png') });
+
+  // A calibrated plan (robot poses, tool points, joints, table angles, all their digits as the
+  // planner writes them; some targets unreachable, without joints, and some without a table angle):
+  // the info panel of every target shows plan.json's numbers within the shown decimals (the page
+  // carries them as float32 columns), and "not computed" where plan.json has no joints.
+  const calDir = join(work, 'calibrated');
+  mkdirSync(calDir, { recursive: true });
+  const calPlan = JSON.parse(readFileSync(join(work, 'plan.json'), 'utf8'));
+  let seed = 1;
+  const rnd = () => { seed = (seed * 16807) % 2147483647; return seed / 2147483647; };
+  calPlan.targets.forEach((t, i) => {
+    t.index = i;
+    t.tool_point_part = t.position_part.map((x) => x + 250 * (rnd() - 0.5));
+    t.speed_mm_s += rnd() / 3;
+    if (i % 7 !== 3) t.joints_deg = Array.from({ length: 6 }, () => 360 * rnd() - 180);
+    if (i % 5 !== 0) t.table_deg = 90 * rnd();
+    t.region = i % 3;
+    t.slice = i;  // not shown
+  });
+  writeFileSync(join(calDir, 'plan.json'), JSON.stringify(calPlan));
+  execFileSync(cli, ['-q', 'report', join(calDir, 'plan.json'), '--cloud', join(work, 'surface.ply'), '--no-preview']);
+  await page.goto(pathToFileURL(join(calDir, 'report.html')).href);
+  await page.waitForSelector('body[data-ready="1"]', { timeout: 60000 });
+  // Every number of a panel row against plan.json's: within half a unit of its last shown decimal
+  // (plus float32's rounding, 2^-24 of the value).
+  const near = (shown, want) => {
+    const parts = shown.split(',').map((x) => x.trim());
+    if (!Array.isArray(want)) want = [want];
+    return parts.length === want.length && parts.every((x, k) => {
+      const d = (x.split('.')[1] ?? '').length;
+      return /^-?\d+(\.\d+)?$/.test(x) && Math.abs(Number(x) - want[k]) <= 0.5 * 10 ** -d + Math.abs(want[k]) * 2 ** -23 + 1e-12;
+    });
+  };
+  const panel = async (j) => page.evaluate((k) => {
+    window.cleanpathViewer.select(k);
+    return Object.fromEntries([...document.querySelectorAll('#info td[data-key]')].map((e) => [e.dataset.key, e.textContent]));
+  }, j);
+  const bad = [];
+  for (let j = 0; j < calPlan.targets.length; ++j) {
+    const t = calPlan.targets[j], p = await panel(j);
+    const want = [
+      ['index', p.index === String(j)], ['kind', p.kind === t.kind], ['layer', p.layer === String(t.layer)],
+      ['region', p.region === String(t.region)], ['laser', p.laser === (t.laser ? 'on' : 'off')],
+      ['speed', /mm\/s$/.test(p.speed) && near(p.speed.replace(' mm/s', ''), t.speed_mm_s)],
+      ['position (robot, mm)', near(p['position (robot, mm)'], t.position)],
+      ['quaternion (w, x, y, z)', near(p['quaternion (w, x, y, z)'], t.quaternion)],
+      ['TCP / focal point (part, mm)', near(p['TCP / focal point (part, mm)'], t.position_part)],
+      ['tool point Q (part, mm)', near(p['tool point Q (part, mm)'], t.tool_point_part)],
+      ['tool axis (part)', near(p['tool axis (part)'], t.tool_axis_part)],
+      ['joints (deg)', t.joints_deg ? near(p['joints (deg)'], t.joints_deg) : p['joints (deg)'] === 'not computed'],
+    ];
+    for (const [k, ok] of want) if (!ok) bad.push(`target ${j} ${k}: shows "${p[k]}"`);
+  }
+  check(bad.length === 0, `the info panel of each of the calibrated plan's ${calPlan.targets.length} targets shows plan.json's numbers`,
+    bad.slice(0, 5).join('; '));
+  // The viewer's plan.targets (decoded from the page's columns) against plan.json: the same keys
+  // but the unshown ones (a missing joints_deg or table_deg stays missing), numbers to float32.
+  const unshown = ['slice', 'fine', 'measured', 'standoff_mm', 'reachable', 'roll_deg', 'dwell_s', 'touch_up'];
+  const pageTargets = await page.evaluate(() => window.cleanpathViewer.plan.targets);
+  const f32 = (x) => Math.fround(x);
+  const same = (a, b) => (Array.isArray(b) ? Array.isArray(a) && a.length === b.length && a.every((x, k) => same(x, b[k]))
+    : typeof b === 'number' ? a === f32(b) : a === b);
+  const wrong = [];
+  calPlan.targets.forEach((t, j) => {
+    const want = Object.keys(t).filter((k) => !unshown.includes(k)).sort(), got = Object.keys(pageTargets[j] ?? {}).sort();
+    if (want.join() !== got.join()) wrong.push(`target ${j} keys ${got} (plan.json ${want})`);
+    else for (const k of want) if (!same(pageTargets[j][k], t[k])) wrong.push(`target ${j} ${k}: ${pageTargets[j][k]} (plan.json ${t[k]})`);
+  });
+  check(wrong.length === 0 && pageTargets.length === calPlan.targets.length,
+    'the page\'s targets are plan.json\'s, at float32, missing keys missing', wrong.slice(0, 5).join('; '));
+  const joints = await panel(3);
+  check(joints['joints (deg)'] === 'not computed', 'a target without joints in plan.json shows none (not zeros)', joints['joints (deg)']);
 
   // A refused plan (the gate failed, exit 3): a red REFUSED banner, the violations by their program
   // target names, at most 12 with "N more in plan.json", the part turns and the notes.

@@ -5,11 +5,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <cstdio>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <set>
 #include <string>
 
 #include "cleanpath/core/error.hpp"
+#include "cleanpath/core/random.hpp"
 #include "cleanpath/report/html.hpp"
 #include "cleanpath/report/preview.hpp"
 #include "cleanpath/segment/slices_io.hpp"
@@ -82,43 +86,131 @@ nlohmann::json minimal_plan() {
   return {{"targets", {t1, t2}}};
 }
 
-/// The page's plan is the plan, its targets' fractional numbers within 0.5e-4 (rounded to 1e-4),
-/// less the target keys the viewer does not show.
-void expect_page_plan(const nlohmann::json& page, const nlohmann::json& plan) {
-  nlohmann::json a = page, b = plan;
-  if (b.contains("targets"))
-    for (auto& t : b["targets"])
-      if (t.is_object())
-        for (const char* k : {"slice", "fine", "measured", "standoff_mm", "reachable", "roll_deg", "dwell_s", "touch_up"})
-          t.erase(k);
-  ASSERT_EQ(a.contains("targets"), b.contains("targets"));
-  if (b.contains("targets")) {
-    const nlohmann::json fa = a["targets"].flatten(), fb = b["targets"].flatten();
-    ASSERT_EQ(fa.size(), fb.size());
-    for (auto it = fb.begin(); it != fb.end(); ++it) {
-      ASSERT_TRUE(fa.contains(it.key())) << it.key();
-      const auto& x = fa[it.key()];
-      if (it->is_number_float())
-        EXPECT_NEAR(x.get<double>(), it->get<double>(), 0.5e-4 + 1e-12) << it.key();
-      else
-        EXPECT_EQ(x, *it) << it.key();
+constexpr const char* kUnshownTargetKeys[] = {"slice",     "fine",     "measured", "standoff_mm",
+                                              "reachable", "roll_deg", "dwell_s",  "touch_up"};
+
+/// The page's targets decoded from its targets block (the layout of viewer/src/data.js), written
+/// here again from that description so that the test does not share the encoder's mistakes.
+struct PageTargets {
+  nlohmann::json targets = nlohmann::json::array();
+  std::set<std::pair<std::size_t, std::string>> extra;  ///< (target, key) that came as JSON
+};
+PageTargets decode_targets(const nlohmann::json& block) {
+  PageTargets out;
+  const std::size_t n = block.at("n").get<std::size_t>();
+  for (std::size_t i = 0; i < n; ++i) out.targets.push_back(nlohmann::json::object());
+  std::set<std::string> keys;
+  for (const auto& col : block.at("columns")) {
+    const std::string key = col.at("key").get<std::string>(), type = col.at("type").get<std::string>();
+    EXPECT_TRUE(keys.insert(key).second) << "two columns for " << key;
+    const std::vector<std::uint8_t> b = unbase64(col.value("data", std::string()));
+    auto values = [&]<typename T>(T, std::size_t width) {
+      std::vector<T> v(n * width);
+      EXPECT_EQ(b.size(), v.size() * sizeof(T)) << key;
+      if (b.size() == v.size() * sizeof(T)) std::memcpy(v.data(), b.data(), b.size());
+      return v;
+    };
+    if (type == "seq") {
+      EXPECT_FALSE(col.contains("data")) << key;
+      for (std::size_t i = 0; i < n; ++i) out.targets[i][key] = i;
+    } else if (type.rfind("f32", 0) == 0) {
+      const std::size_t w = type == "f32" ? 1 : std::stoul(type.substr(4));
+      const auto v = values(float{}, w);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (std::isnan(v[w * i])) continue;  // absent
+        nlohmann::json x = nlohmann::json::array();
+        for (std::size_t k = 0; k < w; ++k) x.push_back(double(v[w * i + k]));
+        out.targets[i][key] = w == 1 ? x[0] : x;
+      }
+    } else if (type == "i16") {
+      const auto v = values(std::int16_t{}, 1);
+      for (std::size_t i = 0; i < n; ++i)
+        if (v[i] != -32768) out.targets[i][key] = v[i];
+    } else if (type == "i32") {
+      const auto v = values(std::int32_t{}, 1);
+      for (std::size_t i = 0; i < n; ++i)
+        if (v[i] != std::numeric_limits<std::int32_t>::min()) out.targets[i][key] = v[i];
+    } else if (type == "dict8") {
+      const auto v = values(std::uint8_t{}, 1);
+      const auto& names = col.at("values");
+      for (std::size_t i = 0; i < n; ++i)
+        if (v[i] != 255) out.targets[i][key] = names.at(v[i]);
+    } else if (type == "bool8") {
+      const auto v = values(std::uint8_t{}, 1);
+      for (std::size_t i = 0; i < n; ++i) {
+        EXPECT_TRUE(v[i] <= 1 || v[i] == 255) << key << "[" << i << "] = " << int(v[i]);
+        if (v[i] != 255) out.targets[i][key] = v[i] == 1;
+      }
+    } else {
+      ADD_FAILURE() << "column " << key << " of unknown type " << type;
     }
-    a.erase("targets"), b.erase("targets");
   }
-  EXPECT_EQ(a, b);
+  if (block.contains("extra"))
+    for (const auto& e : block["extra"]) {
+      const std::size_t i = e.at(0).get<std::size_t>();
+      for (const auto& [k, v] : e.at(1).items()) {
+        EXPECT_FALSE(out.targets.at(i).contains(k)) << "target " << i << " has " << k << " twice";
+        out.targets[i][k] = v;
+        out.extra.emplace(i, k);
+      }
+    }
+  return out;
+}
+
+/// The page's plan (its plan block and its targets block) is the plan, less the target keys the
+/// viewer does not show: every target has the same keys as in plan.json (a missing key stays
+/// missing), the columns' numbers are the plan's rounded to float32 (exactly), the values that
+/// came as JSON have their fractional numbers within 0.5e-4 (rounded to 1e-4).
+void expect_page_plan(const std::string& html, const nlohmann::json& plan) {
+  nlohmann::json page = nlohmann::json::parse(script_text(html, "cleanpath-plan"));
+  EXPECT_FALSE(page.contains("targets")) << "the targets go as columns";
+  const PageTargets T = decode_targets(nlohmann::json::parse(script_text(html, "cleanpath-targets")));
+  nlohmann::json b = plan;
+  ASSERT_TRUE(b.contains("targets"));
+  ASSERT_EQ(T.targets.size(), b["targets"].size());
+  for (std::size_t i = 0; i < T.targets.size(); ++i) {
+    nlohmann::json& want = b["targets"][i];
+    for (const char* k : kUnshownTargetKeys) want.erase(k);
+    const nlohmann::json& got = T.targets[i];
+    std::set<std::string> kw, kg;
+    for (const auto& [k, v] : want.items()) kw.insert(k);
+    for (const auto& [k, v] : got.items()) kg.insert(k);
+    ASSERT_EQ(kg, kw) << "target " << i << "'s keys";
+    for (const auto& [k, v] : want.items()) {
+      const bool json = T.extra.contains({i, k});
+      const nlohmann::json fw = nlohmann::json(v).flatten(), fg = nlohmann::json(got[k]).flatten();
+      ASSERT_EQ(fg.size(), fw.size()) << "target " << i << " " << k;
+      for (auto it = fw.begin(); it != fw.end(); ++it) {
+        ASSERT_TRUE(fg.contains(it.key())) << "target " << i << " " << k << it.key();
+        const nlohmann::json& x = fg[it.key()];
+        if (it->is_number() && !json && it->is_number_float()) {
+          // float32 of the plan's number, exactly (the viewer gets no less than that).
+          ASSERT_EQ(x.get<double>(), double(static_cast<float>(it->get<double>()))) << "target " << i << " " << k << it.key();
+        } else if (it->is_number_float()) {
+          ASSERT_NEAR(x.get<double>(), it->get<double>(), 0.5e-4 + 1e-12) << "target " << i << " " << k << it.key();
+        } else if (it->is_number()) {  // integers: exactly (an f32 column holds small ones exactly)
+          ASSERT_EQ(x.get<double>(), it->get<double>()) << "target " << i << " " << k << it.key();
+        } else {
+          ASSERT_EQ(x, *it) << "target " << i << " " << k << it.key();
+        }
+      }
+    }
+  }
+  page["targets"] = b["targets"];
+  EXPECT_EQ(page, b);
 }
 
 TEST(ReportHtml, EmbedsThePlanAndTheCloudLosslesslyWithinTheQuantisation) {
   const auto& f = fixture();
   const std::string html = report::report_html(f.plan, f.cloud);
   EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
-  // Exactly the three closing tags of the page's own scripts: the job's "</script>" is escaped.
-  EXPECT_EQ(count(html, "</script>"), 3u);
+  // Exactly the four closing tags of the page's own scripts: the job's "</script>" is escaped.
+  EXPECT_EQ(count(html, "</script>"), 4u);
   EXPECT_EQ(count(html, "window.__injected"), 1u);  // inside the escaped JSON string only
   EXPECT_EQ(count(html, "http://") + count(html, "https://cdn"), count(html, "http://www.w3.org"))
       << "the page names no outside resource";
 
-  expect_page_plan(nlohmann::json::parse(script_text(html, "cleanpath-plan")), f.plan);
+  expect_page_plan(html, f.plan);
 
   const nlohmann::json c = nlohmann::json::parse(script_text(html, "cleanpath-cloud"));
   const std::size_t n = f.cloud.size();
@@ -154,6 +246,137 @@ TEST(ReportHtml, EmbedsThePlanAndTheCloudLosslesslyWithinTheQuantisation) {
       ASSERT_NEAR(a + uv[2 * i + std::size_t(k)] / 65535.0 * (b - a), f.cloud.unfolded[i][k], 0.5 * (b - a) / 65535 + 1e-4);
   }
   EXPECT_EQ(html, report::report_html(f.plan, f.cloud)) << "same input, same bytes";
+}
+
+// A calibrated plan the size of the demo's (9 954 targets): every key job/plan_json.cpp writes for a
+// target, with robot poses and joints in a turntable cell — every 10th target unreachable (no
+// joints, no roll), region 0's targets without table_deg (the table's home), a few with a dwell or
+// a touch-up — and numbers with all their digits, as the planner writes them. As in the demo's
+// plan, a speed per kind and a table angle per region.
+nlohmann::json calibrated_plan(std::size_t n) {
+  std::uint64_t state = 7;
+  auto r = [&] { return double(splitmix64(state++) >> 11) * 0x1p-53; };  // [0, 1)
+  nlohmann::json T = nlohmann::json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = 2 * kPi * r();
+    const Eigen::Vector3d axis = Eigen::Vector3d(r() - 0.5, r() - 0.5, r() - 0.5).normalized();
+    const Eigen::Vector3d focus(600 * std::cos(a), 600 * std::sin(a), 1200 * r());
+    const Eigen::Vector4d q = Eigen::Vector4d(r() - 0.5, r() - 0.5, r() - 0.5, r() - 0.5).normalized();
+    const char* kind = i == 0 ? "approach" : i + 1 == n ? "retract" : i % 50 == 0 ? "transition" : "clean";
+    const int region = static_cast<int>(i / 1500);
+    nlohmann::json t = {{"index", i},
+                        {"position", test::json3(focus + Eigen::Vector3d(1800, -200, 400))},
+                        {"quaternion", {q[0], q[1], q[2], q[3]}},
+                        {"position_part", test::json3(focus)},
+                        {"tool_point_part", test::json3(focus - 250 * axis)},
+                        {"tool_axis_part", test::json3(axis)},
+                        {"layer", i / 500},
+                        {"region", region},
+                        {"slice", i / 40},
+                        {"kind", kind},
+                        {"speed_mm_s", std::string(kind) == "clean" ? 14.452381 : i + 1 == n ? 250.0 : 100.0},
+                        {"laser", std::string(kind) == "clean"},
+                        {"fine", r() < 0.2}};
+    if (i % 97 == 0) t["dwell_s"] = 0.5;
+    if (i % 113 == 0) t["touch_up"] = true;
+    if (std::string(kind) == "clean") {
+      t["measured"] = r() < 0.95;
+      t["standoff_mm"] = 4 * r() - 2;
+    }
+    t["reachable"] = i % 10 != 3;
+    if (i % 10 != 3) {
+      nlohmann::json j = nlohmann::json::array();
+      for (int k = 0; k < 6; ++k) j.push_back(360 * r() - 180);
+      t["joints_deg"] = j;
+      t["roll_deg"] = 20 * r() - 10;
+    }
+    if (region != 0) t["table_deg"] = 40.0 * region + 0.4172390625;
+    T.push_back(t);
+  }
+  nlohmann::json plan = fixture().plan;  // layers, metrics, job, verdict, ...
+  plan["targets"] = T;
+  plan["robot"] = {{"model", "irb6700"}, {"calibrated", true}};
+  return plan;
+}
+
+// A cloud of the page's budget of points (ReportOptions::max_points) with every per-point array.
+report::ReportCloud budget_cloud(std::size_t n) {
+  report::ReportCloud c;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto h = [&](std::uint64_t k) { return double(splitmix64(4 * i + k) >> 11) * 0x1p-53; };
+    const double a = 2 * kPi * h(0), z = 1200 * h(1);
+    c.points.emplace_back(float(600 * std::cos(a)), float(600 * std::sin(a)), float(z));
+    c.slice.push_back(static_cast<int>(h(2) * 276));
+    c.coverage.push_back(static_cast<int>(h(3) * 6));
+    c.standoff_mm.push_back(float(4 * h(2) - 2));
+    c.unfolded.emplace_back(float(a * 180 / kPi), float(1.2 * z));
+  }
+  return c;
+}
+
+TEST(ReportHtml, ADemoSizedCalibratedReportIsAtMostFourMegabytesWithEveryTargetValue) {
+  // Issue 19: the demo's report was 6.7 MB, ~4 MB of it the targets' JSON.
+  const nlohmann::json plan = calibrated_plan(10000);
+  const std::string html = report::report_html(plan, budget_cloud(report::ReportOptions{}.max_points));
+  EXPECT_LE(html.size(), 3'800'000u);  // measured 3.69 MB (1.25 MB of it the targets)
+  RecordProperty("report_bytes", std::to_string(html.size()));
+  std::printf("report.html of %zu calibrated targets: %zu bytes (targets block %zu)\n", plan["targets"].size(),
+              html.size(), script_text(html, "cleanpath-targets").size());
+  expect_page_plan(html, plan);
+  const PageTargets T = decode_targets(nlohmann::json::parse(script_text(html, "cleanpath-targets")));
+  EXPECT_TRUE(T.extra.empty()) << "every value the planner writes has a column";
+  // What expect_page_plan checks, on the two keys some targets lack.
+  EXPECT_FALSE(T.targets[3].contains("joints_deg")) << "unreachable: no joints, not zeros";
+  EXPECT_TRUE(T.targets[4].contains("joints_deg"));
+  EXPECT_FALSE(T.targets[0].contains("table_deg")) << "region 0: no table angle, not 0 deg";
+  EXPECT_TRUE(T.targets[1500].contains("table_deg"));
+}
+
+TEST(ReportHtml, TargetValuesNoColumnHoldsStayJson) {
+  nlohmann::json plan = minimal_plan();
+  nlohmann::json& t = plan["targets"];
+  t[0]["region"] = "left";             // not an integer
+  t[0]["laser"] = 1;                   // not a boolean
+  t[0]["speed_mm_s"] = 1e300;          // past float32
+  t[0]["joints_deg"] = {1.5, 2, 3};    // not 6 numbers
+  t[0]["future_field"] = {{"a", 1.23456789}};
+  t[1]["region"] = 3;
+  t[1]["laser"] = false;
+  t[1]["joints_deg"] = {1, 2, 3, 4, 5, 6.25};
+  t[1]["index"] = 7;  // not its place: no "seq"
+  report::ReportCloud cloud;
+  cloud.points = {{0, 0, 0}};
+  const std::string html = report::report_html(plan, cloud);
+  expect_page_plan(html, plan);
+  const nlohmann::json block = nlohmann::json::parse(script_text(html, "cleanpath-targets"));
+  auto types = [](const nlohmann::json& b) {
+    std::map<std::string, std::string> m;
+    for (const auto& c : b["columns"]) m[c["key"].get<std::string>()] = c["type"].get<std::string>();
+    return m;
+  };
+  EXPECT_EQ(types(block), (std::map<std::string, std::string>{{"index", "dict8"}, {"joints_deg", "f32x6"}, {"kind", "dict8"},
+                                                               {"laser", "bool8"}, {"position_part", "f32x3"}, {"region", "dict8"}}))
+      << "a column for each key some target has a value of its type, and none else";
+  EXPECT_EQ(decode_targets(block).extra,
+            (std::set<std::pair<std::size_t, std::string>>{
+                {0, "future_field"}, {0, "joints_deg"}, {0, "laser"}, {0, "region"}, {0, "speed_mm_s"}}));
+
+  // Past 255 different values: numbers as they are (16 bits, else 32), strings the first 255 coded
+  // and the rest JSON.
+  nlohmann::json many = {{"targets", nlohmann::json::array()}};
+  for (int i = 0; i < 300; ++i)
+    many["targets"].push_back({{"index", i},
+                               {"position_part", {i, 0, 0}},
+                               {"layer", 2 * i},
+                               {"region", i % 2 ? 70000 + i : -i},
+                               {"speed_mm_s", 10 + 0.1 * i},
+                               {"kind", fmt::format("kind {}", i)}});
+  const std::string h = report::report_html(many, cloud);
+  expect_page_plan(h, many);
+  const nlohmann::json mb = nlohmann::json::parse(script_text(h, "cleanpath-targets"));
+  EXPECT_EQ(types(mb), (std::map<std::string, std::string>{{"index", "seq"}, {"kind", "dict8"}, {"layer", "i16"},
+                                                            {"position_part", "f32x3"}, {"region", "i32"}, {"speed_mm_s", "f32"}}));
+  EXPECT_EQ(decode_targets(mb).extra.size(), 300u - 255u);
 }
 
 TEST(ReportHtml, CapsTheBrowserCloudAndTellsTheTotal) {
@@ -465,7 +688,7 @@ TEST(ReportCli, RebuildsTheReportFromPlanAndSurface) {
   const std::string html = test::read_bytes(dir / "out" / "r.html");
   const nlohmann::json c = nlohmann::json::parse(script_text(html, "cleanpath-cloud"));
   EXPECT_EQ(c["n"].get<std::size_t>(), f.cloud.size());
-  expect_page_plan(nlohmann::json::parse(script_text(html, "cleanpath-plan")), f.plan);
+  expect_page_plan(html, f.plan);
   EXPECT_GT(test::read_bytes(dir / "out" / "preview.png").size(), 1000u);
 
   // Without surface.ply: the path only, with a warning.

@@ -364,6 +364,8 @@ function main() {
     targets: v.targets.length,
     points: cloud.n,
     screenOf: (j) => v.screenOf(j),
+    select: (j) => v.select(j),
+    plan,  // as decoded from the page (data.js)
     renders: () => v.renders,
     timings_ms: { start: t0, decode: t1 - t0, build: t2 - t1 },
   };

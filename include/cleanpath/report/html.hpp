@@ -24,8 +24,11 @@
 // subsample()); in the page, positions and unfolded coordinates are quantised to 16 bits over their
 // range (0.02 mm for a 1.2 m part, 0.006 deg), standoff errors to 0.01 mm within +-327.67 mm,
 // coverage counts clamp at 255 (about 20 bytes a point: the 90 000 points of the budget make 1.8 MB
-// of the page); the page's copy of the plan has its targets' fractional numbers rounded to 1e-4
-// (the viewer shows at most 4 decimals; plan.json keeps every digit). The viewer needs WebGL.
+// of the page); the page carries the targets as columns of float32 numbers (7 significant digits:
+// 0.0001 mm at 2 m, where the viewer shows at most 4 decimals), 16/32-bit integers, keys of few
+// values (kind, speed, layer, table angle) as 8-bit codes, a target without a key still without it
+// (viewer/src/data.js has the layout): about 125 bytes a target with robot poses and joints, the
+// demo's 10 k targets 1.25 MB; plan.json keeps every digit. The viewer needs WebGL.
 
 #include <nlohmann/json.hpp>
 
