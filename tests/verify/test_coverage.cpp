@@ -92,6 +92,48 @@ TEST(Coverage, TwoRingsOverlapAndAGapIsMeasured) {
   EXPECT_NEAR(r.max_gap_mm, 2 * 170, 2 * 3.5);
 }
 
+// The largest gap against a brute-force oracle: narrow gaps (8-12 mm, most samples' nearest covered
+// sample among their 32 nearest samples) and samples deeper in them (the fallback index), exactly.
+TEST(Coverage, LargestGapEqualsTheBruteForceNearestCoveredSample) {
+  const PointCloud c = cylinder(0, 230);
+  const NeighbourIndex index(c);
+  CoverageParams p;
+  p.max_incidence_rad = 89 * kPi / 180;
+  Path path = ring(60, 300, 283);  // band [10, 110]
+  const Path second = ring(168, 300, 283);  // band [118, 218]
+  path.targets.push_back(second.targets.front());
+  path.targets.back().laser = false;
+  for (std::size_t k = 1; k < second.targets.size(); ++k) path.targets.push_back(second.targets[k]);
+  const CoverageResult r = simulate_coverage(c, index, path, p);
+  const SurfaceSamples& ss = r.samples;
+  ASSERT_EQ(r.sample_count.size(), ss.positions.size());
+  // Pruned brute force: every covered sample within 15 mm of an uncovered one is inside the z and
+  // arc window, so the pruned minimum is the true one wherever it is below 15 mm (asserted).
+  std::vector<std::size_t> covered;
+  for (std::size_t i = 0; i < ss.positions.size(); ++i)
+    if (r.sample_count[i] > 0) covered.push_back(i);
+  ASSERT_FALSE(covered.empty());
+  double worst = 0;
+  std::size_t uncovered = 0;
+  for (std::size_t i = 0; i < ss.positions.size(); ++i) {
+    if (r.sample_count[i] > 0 || !ss.measured[i]) continue;
+    ++uncovered;
+    const Eigen::Vector3d q = ss.positions[i].cast<double>();
+    double best = 1e300;
+    for (const std::size_t j : covered) {
+      const Eigen::Vector3d d = ss.positions[j].cast<double>() - q;
+      if (std::fabs(d.z()) > 15 || std::fabs(d.x()) > 15 || std::fabs(d.y()) > 15) continue;
+      best = std::min(best, d.squaredNorm());
+    }
+    ASSERT_LT(best, 15.0 * 15.0) << "sample " << i << " is farther than the window from any covered one";
+    worst = std::max(worst, std::sqrt(best));
+  }
+  ASSERT_GT(uncovered, 1000u);
+  EXPECT_NEAR(r.max_gap_mm, 2 * worst, 1e-6);
+  EXPECT_GT(r.max_gap_mm, 2 * 8.0);  // the bottom band z < 10 mm: about 2 x 10 mm
+  EXPECT_LT(r.max_gap_mm, 2 * 13.0);
+}
+
 // The swept line on a cone (a straight meridian: every point of the 100 mm line is in focus and at 0
 // degrees): a ring of targets 40 mm apart must cover the whole band |s - s0| < h/2 - 1 mm (the
 // across-track limit is taken in each move's midpoint frame) and nothing beyond h/2 + 1 mm. The
