@@ -2,8 +2,11 @@
 
 #include "cleanpath/core/png.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <limits>
@@ -51,37 +54,41 @@ std::vector<std::uint8_t> encode_png(const std::uint8_t* pixels, int width, int 
 
   // Filtered scanlines: a filter byte, then the row. Per row the filter of least sum of |signed
   // byte| (PNG spec 12.8's recommendation, as libpng).
-  std::vector<std::uint8_t> raw;
-  raw.reserve(h * (row + 1));
-  std::vector<std::uint8_t> zero(row, 0);
-  std::array<std::vector<std::uint8_t>, 5> cand;
-  for (auto& c : cand) c.resize(row);
-  for (std::size_t y = 0; y < h; ++y) {
-    const std::uint8_t* cur = pixels + y * stride;
-    const std::uint8_t* up = y == 0 ? zero.data() : pixels + (y - 1) * stride;
-    std::size_t best = 0;
-    std::uint64_t best_cost = std::numeric_limits<std::uint64_t>::max();
-    for (std::size_t f = 0; f < 5; ++f) {
-      std::uint8_t* o = cand[f].data();
-      std::uint64_t cost = 0;
-      for (std::size_t i = 0; i < row; ++i) {
-        const int a = i >= bpp ? cur[i - bpp] : 0, b = up[i], c = i >= bpp ? up[i - bpp] : 0;
-        int pred = 0;
-        switch (f) {
-          case 1: pred = a; break;
-          case 2: pred = b; break;
-          case 3: pred = (a + b) / 2; break;
-          case 4: pred = paeth(a, b, c); break;
-          default: break;
+  // Rows are independent (each reads only its own and the previous row's pixels): filtered in
+  // parallel into their fixed places, the same bytes whatever the thread count.
+  std::vector<std::uint8_t> raw(h * (row + 1));
+  const std::vector<std::uint8_t> zero(row, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, h, 16), [&](const tbb::blocked_range<std::size_t>& rows) {
+    std::array<std::vector<std::uint8_t>, 5> cand;
+    for (auto& c : cand) c.resize(row);
+    for (std::size_t y = rows.begin(); y < rows.end(); ++y) {
+      const std::uint8_t* cur = pixels + y * stride;
+      const std::uint8_t* up = y == 0 ? zero.data() : pixels + (y - 1) * stride;
+      std::size_t best = 0;
+      std::uint64_t best_cost = std::numeric_limits<std::uint64_t>::max();
+      for (std::size_t f = 0; f < 5; ++f) {
+        std::uint8_t* o = cand[f].data();
+        std::uint64_t cost = 0;
+        for (std::size_t i = 0; i < row; ++i) {
+          const int a = i >= bpp ? cur[i - bpp] : 0, b = up[i], c = i >= bpp ? up[i - bpp] : 0;
+          int pred = 0;
+          switch (f) {
+            case 1: pred = a; break;
+            case 2: pred = b; break;
+            case 3: pred = (a + b) / 2; break;
+            case 4: pred = paeth(a, b, c); break;
+            default: break;
+          }
+          o[i] = static_cast<std::uint8_t>(cur[i] - pred);
+          cost += static_cast<std::uint64_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(o[i]))));
         }
-        o[i] = static_cast<std::uint8_t>(cur[i] - pred);
-        cost += static_cast<std::uint64_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(o[i]))));
+        if (cost < best_cost) best_cost = cost, best = f;
       }
-      if (cost < best_cost) best_cost = cost, best = f;
+      std::uint8_t* dst = raw.data() + y * (row + 1);
+      dst[0] = static_cast<std::uint8_t>(best);
+      std::copy(cand[best].begin(), cand[best].end(), dst + 1);
     }
-    raw.push_back(static_cast<std::uint8_t>(best));
-    raw.insert(raw.end(), cand[best].begin(), cand[best].end());
-  }
+  });
 
   uLongf zlen = compressBound(static_cast<uLong>(raw.size()));
   std::vector<std::uint8_t> z(zlen);

@@ -3,6 +3,9 @@
 #include "cleanpath/report/html.hpp"
 
 #include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <cmath>
@@ -375,17 +378,19 @@ std::vector<Eigen::Vector2f> unfolded_coords(const PointCloud& cloud, const Slic
   }
   std::vector<double> s0(G + 1, 0.0);  // meridian arc length at each layer's lower boundary
   for (std::size_t k = 0; k < G; ++k) s0[k + 1] = s0[k] + std::max(slices.layers[k].slant_mm, 0.0);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const auto& p = cloud.positions[i];
-    const int k = layer_of(slices.layers, p.z());
-    const Layer& L = slices.layers[static_cast<std::size_t>(k)];
-    const double dz = L.z_max - L.z_min;
-    const double t = dz > 0 ? std::clamp((p.z() - L.z_min) / dz, 0.0, 1.0) : 0.5;
-    double a = std::atan2(double(p.y()), double(p.x()));
-    if (a < 0) a += 2 * kPi;
-    uv[i] = Eigen::Vector2f(static_cast<float>(a * 180.0 / kPi),
-                            static_cast<float>(s0[static_cast<std::size_t>(k)] + t * L.slant_mm));
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cloud.size(), 8192), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i < range.end(); ++i) {
+      const auto& p = cloud.positions[i];
+      const int k = layer_of(slices.layers, p.z());
+      const Layer& L = slices.layers[static_cast<std::size_t>(k)];
+      const double dz = L.z_max - L.z_min;
+      const double t = dz > 0 ? std::clamp((p.z() - L.z_min) / dz, 0.0, 1.0) : 0.5;
+      double a = std::atan2(double(p.y()), double(p.x()));
+      if (a < 0) a += 2 * kPi;
+      uv[i] = Eigen::Vector2f(static_cast<float>(a * 180.0 / kPi),
+                              static_cast<float>(s0[static_cast<std::size_t>(k)] + t * L.slant_mm));
+    }
+  });
   return uv;
 }
 
@@ -499,13 +504,19 @@ ReportFiles write_report(const std::filesystem::path& plan_path, const nlohmann:
                          const ReportOptions& options) {
   const std::filesystem::path dir = plan_path.parent_path();
   ReportFiles files{dir / "report.html", dir / "preview.png", dir / kReportCloudFile};
-  const std::string html = report_html(plan, cloud, options);  // validates before anything is written
+  // Validated first (one error, the same whatever runs first), then the page and the preview are
+  // made side by side (independent; each deterministic), and only then is anything written.
+  check_plan(plan);
+  cloud.check("report cloud");
+  std::string html;
+  std::vector<std::uint8_t> png;
+  tbb::parallel_invoke([&] { html = report_html(plan, cloud, options); }, [&] { png = preview_png(plan, cloud); });
   if (options.write_cloud)
     write_report_cloud(files.cloud, cloud);
   else
     files.cloud.clear();
   write_file_atomic(files.html, html);
-  write_preview_png(files.preview, plan, cloud);
+  write_file_atomic(files.preview, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
   return files;
 }
 

@@ -2,6 +2,7 @@
 #include "cleanpath/report/preview.hpp"
 
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
@@ -94,28 +95,39 @@ cv::Mat draw_preview(const nlohmann::json& plan, const ReportCloud& cloud, const
   const std::size_t n = cloud.size();
   static const std::array<const char*, 3> kNames{"front (x right, z up)", "side (y right, z up)",
                                                  "top (x right, y up)"};
-  std::vector<std::uint32_t> order(n);
-  for (int v = 0; v < 3; ++v) {
+  // The path's moves, read from the JSON once for the three views.
+  struct Move {
+    Eigen::Vector3d a, b;
+    cv::Scalar colour;
+  };
+  std::vector<Move> moves;
+  for (std::size_t j = 1; j < T.size(); ++j) {
+    // Between regions the part is turned and the robot starts a new routine: no move to draw.
+    if (T[j - 1].value("region", 0) != T[j].value("region", 0)) continue;
+    moves.push_back({target_point(T[j - 1]), target_point(T[j]), kind_bgr(move_kind(T[j - 1], T[j]))});
+  }
+  // The three views draw into their own panels (10 px apart; an antialiased line reaches at most
+  // one pixel past its clip rectangle): in parallel, the same pixels whatever the thread count.
+  tbb::parallel_for(0, 3, [&](int v) {
     const int ox = kMarginPx + v * (L.view_px + kMarginPx), oy = L.title_px;
     cv::rectangle(img, cv::Rect(ox, oy, L.view_px, L.view_px), panel, cv::FILLED);
-    // Far points first so near ones cover them; ties broken by index (deterministic).
-    std::iota(order.begin(), order.end(), 0u);
-    std::vector<double> depth(n);
+    // Far points first so near ones cover them; ties broken by index (deterministic): sorting the
+    // (depth, index) pairs gives that order.
+    std::vector<std::pair<double, std::uint32_t>> order(n);
     double d0 = 0, d1 = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      depth[i] = nearness(v, cloud.points[i].cast<double>());
-      d0 = i == 0 ? depth[i] : std::min(d0, depth[i]);
-      d1 = i == 0 ? depth[i] : std::max(d1, depth[i]);
+      const double depth = nearness(v, cloud.points[i].cast<double>());
+      order[i] = {depth, static_cast<std::uint32_t>(i)};
+      d0 = i == 0 ? depth : std::min(d0, depth);
+      d1 = i == 0 ? depth : std::max(d1, depth);
     }
-    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      return depth[a] < depth[b] || (depth[a] == depth[b] && a < b);
-    });
+    std::sort(order.begin(), order.end());
     cv::Mat roi = img(cv::Rect(ox, oy, L.view_px, L.view_px));
-    for (const std::uint32_t i : order) {
+    for (const auto& [depth, i] : order) {
       const Eigen::Vector2d q = L.pixel(v, cloud.points[i].cast<double>());
       const int x = static_cast<int>(std::floor(q.x())) - ox, y = static_cast<int>(std::floor(q.y())) - oy;
       const Rgb c = i < cloud.slice.size() && cloud.slice[i] >= 0 ? slice_color(cloud.slice[i]) : Rgb{150, 150, 150};
-      const double shade = d1 > d0 ? 0.55 + 0.45 * (depth[i] - d0) / (d1 - d0) : 1.0;  // far points darker
+      const double shade = d1 > d0 ? 0.55 + 0.45 * (depth - d0) / (d1 - d0) : 1.0;  // far points darker
       const cv::Vec3b bgr(static_cast<std::uint8_t>(c.b * shade), static_cast<std::uint8_t>(c.g * shade),
                           static_cast<std::uint8_t>(c.r * shade));
       for (int dy = 0; dy < 2; ++dy)
@@ -125,18 +137,16 @@ cv::Mat draw_preview(const nlohmann::json& plan, const ReportCloud& cloud, const
     }
     // The path on top, each move in the colour of its kind.
     const cv::Rect clip(ox, oy, L.view_px, L.view_px);
-    for (std::size_t j = 1; j < T.size(); ++j) {
-      // Between regions the part is turned and the robot starts a new routine: no move to draw.
-      if (T[j - 1].value("region", 0) != T[j].value("region", 0)) continue;
-      const Eigen::Vector2d a = L.pixel(v, target_point(T[j - 1])), b = L.pixel(v, target_point(T[j]));
+    for (const Move& m : moves) {
+      const Eigen::Vector2d a = L.pixel(v, m.a), b = L.pixel(v, m.b);
       cv::Point pa(static_cast<int>(std::lround(a.x())), static_cast<int>(std::lround(a.y())));
       cv::Point pb(static_cast<int>(std::lround(b.x())), static_cast<int>(std::lround(b.y())));
       if (!cv::clipLine(clip, pa, pb)) continue;
-      cv::line(img, pa, pb, kind_bgr(move_kind(T[j - 1], T[j])), 1, cv::LINE_AA);
+      cv::line(img, pa, pb, m.colour, 1, cv::LINE_AA);
     }
     cv::rectangle(img, cv::Rect(ox, oy, L.view_px, L.view_px), cv::Scalar(190, 190, 190), 1);
     cv::putText(img, kNames[static_cast<std::size_t>(v)], cv::Point(ox + 6, oy + 16), font, 0.42, ink, 1, cv::LINE_AA);
-  }
+  });
 
   // Title and legend.
   std::size_t layers = plan.contains("layers") ? plan["layers"].size() : 0;
