@@ -2,8 +2,6 @@
 #include "cleanpath/segment/projection.hpp"
 
 #include <fmt/format.h>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -148,41 +146,15 @@ RingLabels project_ring(const PointCloud& cloud, std::span<const std::uint32_t> 
   out.sectors = n;
   if (!label_points) return out;
 
-  // 6. The label image: each set pixel gets the sector of its centre (+1). Along a row the
-  // sector changes rarely, so a pixel first tests whether its centre is still inside the previous
-  // pixel's sector (two cross products with the sector's border directions) and only otherwise
-  // takes atan2. Rows are independent: parallel, same result for any thread count.
-  cv::Mat labels = cv::Mat::zeros(g.height, g.width, CV_16U);
-  const double alpha = kTwoPi / n;
-  tbb::parallel_for(tbb::blocked_range<int>(0, g.height, 64), [&](const tbb::blocked_range<int>& rows) {
-    for (int r = rows.begin(); r != rows.end(); ++r) {
-      const std::uint8_t* src = closed.ptr<std::uint8_t>(r);
-      std::uint16_t* dst = labels.ptr<std::uint16_t>(r);
-      const double cy = g.cy(r);
-      int sec = -1;
-      double lo_x = 0, lo_y = 0, hi_x = 0, hi_y = 0;
-      for (int c = 0; c < g.width; ++c) {
-        if (src[c] == 0) continue;
-        const double cx = g.cx(c);
-        const bool inside = sec >= 0 && (n == 1 || (lo_x * cy - lo_y * cx > 0 && cx * hi_y - cy * hi_x > 0));
-        if (!inside) {
-          sec = sector_of_angle(std::atan2(cy, cx), n);
-          lo_x = std::cos(sec * alpha);
-          lo_y = std::sin(sec * alpha);
-          hi_x = std::cos((sec + 1) * alpha);
-          hi_y = std::sin((sec + 1) * alpha);
-        }
-        dst[c] = static_cast<std::uint16_t>(sec + 1);
-      }
-    }
-  });
-  // 7. Label the points through it.
+  // 6-7. The label image holds at each set pixel the sector of its centre's azimuth, a function of
+  // the pixel alone; each point takes its pixel's label. Only the pixels that hold points are ever
+  // read, so the label is evaluated there and the image itself is not made (filling all of it, up
+  // to 23 M pixels a layer at the default 0.25 mm, was a third of the segmentation). The same
+  // labels: every point's pixel is set, since a closing never clears a set pixel.
   out.sector.resize(indices.size());
   for (std::size_t k = 0; k < indices.size(); ++k) {
     const auto& p = cloud.positions[indices[k]];
-    const int lab = labels.at<std::uint16_t>(g.row(p.y()), g.col(p.x()));
-    // A closing never clears a set pixel, so lab > 0; the polar label is a guard, not a path.
-    out.sector[k] = lab > 0 ? lab - 1 : sector_of_angle(std::atan2(double(p.y()), double(p.x())), n);
+    out.sector[k] = n == 1 ? 0 : sector_of_angle(std::atan2(g.cy(g.row(p.y())), g.cx(g.col(p.x()))), n);
   }
   return out;
 }
