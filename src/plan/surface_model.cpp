@@ -395,10 +395,7 @@ SurfaceModel::Projection SurfaceModel::project(const Eigen::Vector3d& p) const {
 bool SurfaceModel::measured(const Projection& pr) const { return pr.within && measured(pr.point); }
 
 bool SurfaceModel::measured(const Eigen::Vector3d& q) const {
-  const auto near = [&](const NeighbourIndex& index) {
-    const auto nb = index.knn(q, 1);
-    return !nb.empty() && nb.front().dist2 <= gap_mm_ * gap_mm_;
-  };
+  const auto near = [&](const NeighbourIndex& index) { return index.any_within(q, gap_mm_); };
   return near(index_) || (support_ && near(*support_));
 }
 

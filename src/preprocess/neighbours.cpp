@@ -408,6 +408,32 @@ struct NeighbourIndex::Impl {
     get_tree().findNeighbors(set, q, nanoflann::SearchParams());
   }
 
+  /// Whether some indexed point lies within r of q (distance <= r): the cells that can hold one,
+  /// q's own cell first, stopping at the first; the tree's nearest point when the block would be
+  /// large. The same answer as knn(q, 1)'s dist2 <= r^2 (the same d2 values), without the search
+  /// for the nearest.
+  bool any_within(const double* q, double r) const {
+    if (n == 0 || !(r >= 0)) return false;
+    const double r2 = r * r;
+    const double wf = keys.empty() ? kInf : std::ceil(r / cell);
+    if (wf <= 8) {
+      const auto w = static_cast<std::int64_t>(wf);
+      const std::int64_t cx = cell_of(q[0], ox, nx), cy = cell_of(q[1], oy, ny), cz = cell_of(q[2], oz, nz);
+      bool found = false;
+      const auto test = [&](std::uint32_t b, std::uint32_t e) {
+        for (std::uint32_t t = b; t < e && !found; ++t)
+          found = dist2(pos[3 * std::size_t{t}], pos[3 * std::size_t{t} + 1], pos[3 * std::size_t{t} + 2], q[0], q[1],
+                        q[2]) <= r2;
+      };
+      for_block(cx, cy, cz, 0, 0, 0, test);
+      if (!found) for_block(cx, cy, cz, w, w, w, test);
+      return found;
+    }
+    std::vector<Neighbour> out;
+    tree_knn(q, 1, kNoIndex, out);
+    return !out.empty() && out.front().dist2 <= r2;
+  }
+
   void tree_radius(const double* q, double r, std::uint32_t exclude, std::vector<Neighbour>& out,
                    bool sorted = true) const {
     out.clear();
@@ -805,6 +831,8 @@ std::vector<Neighbour> NeighbourIndex::radius(const Eigen::Vector3d& q, double r
   impl_->tree_radius(q.data(), r, kNoIndex, out);
   return out;
 }
+
+bool NeighbourIndex::any_within(const Eigen::Vector3d& q, double r) const { return impl_->any_within(q.data(), r); }
 
 void NeighbourIndex::radius_unordered(const Eigen::Vector3d& q, double r, std::vector<Neighbour>& out) const {
   impl_->tree_radius(q.data(), r, kNoIndex, out, false);

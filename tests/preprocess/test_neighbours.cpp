@@ -146,6 +146,39 @@ TEST(Neighbours, SingleQueriesAtArbitraryPointsMatchBruteForce) {
   EXPECT_TRUE(index.radius(Eigen::Vector3d::Zero(), -1.0).empty());
 }
 
+// any_within against brute force: queries inside and far outside the cloud's box, on lattice points
+// and half-way between them (radii exactly at a point's distance: "<= r" must hold), for several cell
+// sizes (the grid block path and, for a large radius over small cells, the tree path).
+TEST(Neighbours, AnyWithinMatchesBruteForce) {
+  const PointCloud c = lattice_cloud(10, 3);
+  const PointCloud shell = shell_cloud(3000, 40, 21);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-30.0, 40.0), ur(0.0, 6.0);
+  std::size_t checked = 0, hits = 0;
+  for (const PointCloud* cloud : {&c, &shell})
+    for (double cell : {0.0, 0.3, 5.0}) {
+      const NeighbourIndex index(*cloud, {cell});
+      for (int t = 0; t < 400; ++t) {
+        Eigen::Vector3d q(u(rng), u(rng), u(rng));
+        if (cloud == &shell) q *= 4;
+        if (t % 2 == 0) q = (q * 2).array().round() / 2;
+        const auto all = bf_knn(*cloud, q, 1);
+        ASSERT_FALSE(all.empty());
+        for (double r : {ur(rng), std::sqrt(all.front().dist2), 0.0, 40.0}) {
+          const bool want = all.front().dist2 <= r * r;
+          EXPECT_EQ(index.any_within(q, r), want) << q.transpose() << " r " << r << " cell " << cell;
+          ++checked;
+          hits += want;
+        }
+      }
+      EXPECT_FALSE(index.any_within(Eigen::Vector3d::Zero(), -1.0));
+    }
+  EXPECT_GT(hits, checked / 4);       // both answers are exercised
+  EXPECT_LT(hits, checked - checked / 4);
+  const PointCloud none;
+  EXPECT_FALSE(NeighbourIndex(none).any_within(Eigen::Vector3d::Zero(), 1e9));
+}
+
 TEST(Neighbours, SameAnswerForOneAndTwoThreads) {
   const PointCloud c = shell_cloud(20000, 200, 13);
   KnnTable one, two;

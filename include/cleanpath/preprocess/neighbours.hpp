@@ -97,6 +97,10 @@ class NeighbourIndex {
   /// the same index and query, but not sorted. For callers that only test each point (no sort, and
   /// no allocation once `out` has grown: the coverage footprints query ~10^4 times per plan).
   void radius_unordered(const Eigen::Vector3d& q, double r, std::vector<Neighbour>& out) const;
+  /// Whether some point lies within distance r of q (<= r; r < 0: false): knn(q, 1)'s answer to
+  /// "dist2 <= r^2", from the grid cells that can hold such a point, stopping at the first found
+  /// (the surface model's measured() test, a query per coverage sample).
+  bool any_within(const Eigen::Vector3d& q, double r) const;
 
   /// Called once per indexed point i with its neighbours (sorted, self excluded). Called from
   /// several threads at once, each i exactly once, in no particular order.
