@@ -4,6 +4,7 @@
 // (OUTDIR/rapid, krl, urscript, csv). A plan that fails the gate exits 3 and writes no program unless
 // --force, which writes it with the violations listed in its header (the first 50; plan.json has all).
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <chrono>
 #include <cstdio>
@@ -161,14 +162,19 @@ int stage_plan_outputs(const JobResult& r, const JobConfig& job, OutputSet& out,
       prog->warning += (prog->warning.empty() ? "" : "; ") + not_calibrated_line(r.nominal_placement);
     check_target_names(r, *prog);
   }
-  std::vector<std::pair<std::string, std::vector<PostFile>>> programs;
-  for (const std::string& d : programs_written(r, job, force)) {
-    std::vector<PostFile> files = post_program(*prog, d);
-    const auto problems = check_program(files);
-    if (!problems.empty())
-      throw Error(dir / d, fmt::format("generated program failed its own check: {}", format_problem(problems.front())));
-    programs.emplace_back(d, std::move(files));
-  }
+  // Each dialect written and checked on its own (in parallel); a failed check is reported for the
+  // first dialect in order, whatever finished first.
+  const std::vector<std::string> dialects = programs_written(r, job, force);
+  std::vector<std::pair<std::string, std::vector<PostFile>>> programs(dialects.size());
+  std::vector<std::vector<ProgramProblem>> problems(dialects.size());
+  tbb::parallel_for(std::size_t{0}, dialects.size(), [&](std::size_t k) {
+    programs[k] = {dialects[k], post_program(*prog, dialects[k])};
+    problems[k] = check_program(programs[k].second);
+  });
+  for (std::size_t k = 0; k < dialects.size(); ++k)
+    if (!problems[k].empty())
+      throw Error(dir / dialects[k],
+                  fmt::format("generated program failed its own check: {}", format_problem(problems[k].front())));
   PlanJsonOptions po;
   po.timestamp = timestamp;
   po.version = CLEANPATH_VERSION;
