@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -279,16 +281,31 @@ RegionsResult plan_regions(const std::vector<CleaningPoint>& points, const Point
   const bool coordinated = setup.turntable.enabled && setup.turntable.coordinated;
   const int lo = coordinated ? 1 : setup.regions > 0 ? setup.regions : 1;
   const int hi = coordinated ? 1 : setup.regions > 0 ? setup.regions : setup.max_regions;
-  for (int n = lo; n <= hi; ++n) {
-    Attempt a = attempt(n, facing, points, cloud, index, slices, pp, setup, model);
-    const bool all = a.reachable == a.r.plan.path.targets.size() && a.r.jumps == 0;
-    // Otherwise the best: most targets reachable, then fewest laser-on jumps (the gate refuses
-    // them), then fewest jumps; the smallest count among equals.
-    const auto rank = [](const Attempt& x) {
-      return std::make_tuple(-static_cast<std::ptrdiff_t>(x.reachable), x.r.laser_on_jumps, x.r.jumps);
-    };
-    if (!have || rank(a) < rank(best)) best = std::move(a), have = true;
-    if (all) break;
+  // The region counts are tried in order until one reaches everything with no jump. The attempts
+  // are independent: they run a batch at a time (as many as there are threads) and are judged in
+  // order, so the choice is the sequential one whatever the thread count (at most a batch's worth
+  // of attempts past the chosen one is discarded).
+  const int batch = std::max(1, tbb::this_task_arena::max_concurrency());
+  bool done = false;
+  for (int n0 = lo; n0 <= hi && !done; n0 += batch) {
+    const int n1 = std::min(hi, n0 + batch - 1);
+    std::vector<Attempt> tried(static_cast<std::size_t>(n1 - n0 + 1));
+    tbb::parallel_for(n0, n1 + 1, [&](int n) {
+      tried[static_cast<std::size_t>(n - n0)] = attempt(n, facing, points, cloud, index, slices, pp, setup, model);
+    });
+    for (Attempt& a : tried) {
+      const bool all = a.reachable == a.r.plan.path.targets.size() && a.r.jumps == 0;
+      // Otherwise the best: most targets reachable, then fewest laser-on jumps (the gate refuses
+      // them), then fewest jumps; the smallest count among equals.
+      const auto rank = [](const Attempt& x) {
+        return std::make_tuple(-static_cast<std::ptrdiff_t>(x.reachable), x.r.laser_on_jumps, x.r.jumps);
+      };
+      if (!have || rank(a) < rank(best)) best = std::move(a), have = true;
+      if (all) {
+        done = true;
+        break;
+      }
+    }
   }
   RegionsResult r = std::move(best.r);
   summary_notes(r, best.reachable, setup, model);
