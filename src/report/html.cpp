@@ -315,8 +315,10 @@ nlohmann::json targets_block(const nlohmann::json& targets) {
   nlohmann::json extra = nlohmann::json::array();
   for (std::size_t i = 0; i < n; ++i) {
     nlohmann::json rest = nlohmann::json::object();
-    for (const auto& [k, val] : targets[i].items()) {
-      const auto is = [&](const char* x) { return k == x; };
+    for (const auto& item : targets[i].items()) {
+      const std::string& k = item.key();
+      const nlohmann::json& val = item.value();
+      const auto is = [&](const char* x) { return k == x; };  // (clang 14 cannot capture a structured binding)
       if (std::any_of(std::begin(kDroppedTargetKeys), std::end(kDroppedTargetKeys), is) ||
           std::any_of(taken[i].begin(), taken[i].end(), is))
         continue;
