@@ -54,6 +54,7 @@ bench:
 	@scripts/install-deps --peers
 	@bench/peers/io
 	@bench/peers/preprocess
+	@bench/peers/wholeplan
 
 clean:
 	rm -rf build
