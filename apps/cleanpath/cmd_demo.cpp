@@ -196,8 +196,9 @@ int run_demo(const DemoArgs& a) {
                   "plan", r.slices.layers.size(), r.slices.slices.size(), m.targets, 100 * r.coverage.coverage_fraction,
                   100 * r.coverage.part_coverage_fraction, 100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm));
   if (r.touch_up.arcs > 0)
-    say(fmt::format("{:<16}{} uncovered patches cleaned by {} short arcs ({:.2f} m laser-on): coverage {:.2f} -> {:.2f} %",
+    say(fmt::format("{:<16}{} uncovered patches cleaned by {} short arcs ({:.2f} m laser-on{}): coverage {:.2f} -> {:.2f} %",
                     "touch-up", r.touch_up.spots, r.touch_up.arcs, r.touch_up.clean_length_mm / 1000,
+                    r.touch_up_coverage.size() > 1 ? fmt::format(", {} rounds", r.touch_up_coverage.size()) : std::string(),
                     100 * r.coverage_before_touch_up, 100 * r.coverage.coverage_fraction));
   if (r.robot)
     say(fmt::format("{:<16}{}: {} region(s), {:.1f} % reachable, min |J5| {:.1f} deg, joint limit margin {:.1f} deg",

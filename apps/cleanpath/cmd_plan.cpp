@@ -51,11 +51,12 @@ std::string metrics_text(const JobResult& r) {
                    100 * r.apex_coverage, 100 * r.coverage.overlap_fraction, r.coverage.max_gap_mm,
                    r.coverage.standoff_error_mm.max, r.coverage.standoff_error_mm.rms, r.coverage.incidence_deg.max);
   if (r.touch_up.arcs > 0)
-    s += fmt::format("{:<16}{} uncovered patch{} of >= {:.0f} mm2 cleaned by {} short arc{} ({:.2f} m laser-on): coverage "
+    s += fmt::format("{:<16}{} uncovered patch{} of >= {:.0f} mm2 cleaned by {} short arc{} ({:.2f} m laser-on{}): coverage "
                      "{:.2f} -> {:.2f} %\n",
                      "touch-up", r.touch_up.spots, r.touch_up.spots == 1 ? "" : "es", r.touch_up_min_mm2, r.touch_up.arcs,
-                     r.touch_up.arcs == 1 ? "" : "s", r.touch_up.clean_length_mm / 1000, 100 * r.coverage_before_touch_up,
-                     100 * r.coverage.coverage_fraction);
+                     r.touch_up.arcs == 1 ? "" : "s", r.touch_up.clean_length_mm / 1000,
+                     r.touch_up_coverage.size() > 1 ? fmt::format(", {} rounds", r.touch_up_coverage.size()) : std::string(),
+                     100 * r.coverage_before_touch_up, 100 * r.coverage.coverage_fraction);
   if (r.unscanned.area_m2 >= kReportedUnscannedM2)
     s += fmt::format("{:<16}{}: {}\n", "UNSCANNED", describe(r.unscanned),
                      r.unscanned_policy == UnscannedPolicy::skip     ? "NOT CLEANED (plan.unscanned = skip)"

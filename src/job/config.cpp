@@ -350,6 +350,10 @@ const std::vector<KeyDef>& keys() {
       {"plan.touch_up_min_mm2", "uncovered patches smaller than this are not touched up (they are reported); [0, 1e6] mm2",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.touch_up_min_mm2 = number(n, c, {0, 1e6, "mm2"}); },
        [](const JobConfig& j) { return num(j.plan.touch_up_min_mm2); }},
+      {"plan.touch_up_rounds", "at most this many touch-up rounds, each over the patches the last one left (a round that does "
+                               "not raise the coverage is dropped and ends it); [1, 10]",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.plan.touch_up_rounds = static_cast<int>(integer(n, c, 1, 10)); },
+       [](const JobConfig& j) { return num(static_cast<double>(j.plan.touch_up_rounds)); }},
       // ---- tool ----
       {"tool.focal_mm", "focal distance L from the laser head to the surface (paper eq. 18, mm); [10, 2000] mm (f-theta lenses of "
        "cleaning heads: 100-1000 mm)",

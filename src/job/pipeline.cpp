@@ -252,31 +252,54 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   r.coverage_before_touch_up = r.coverage.coverage_fraction;
 
   // The touch-up pass (issue 16): the uncovered patches above plan.touch_up_min_mm2 cleaned by short
-  // arcs, appended to each region's path, then everything verified again (one round).
+  // arcs, appended to each region's path, then everything verified again. Up to
+  // plan.touch_up_rounds rounds, each over the patches the last one left (an arc placed for a whole
+  // patch misses the corners of one that is cut by a slanted scan border: a one-sided squat dome
+  // ended one round at 99.35 %, under the gate, and three at 99.59 %). A round that does not raise
+  // the coverage is undone and ends the pass.
   r.touch_up_enabled = job.plan.touch_up;
   r.touch_up_min_mm2 = job.plan.touch_up_min_mm2;
-  if (job.plan.touch_up) {
+  for (int round = 0; job.plan.touch_up && round < job.plan.touch_up_rounds; ++round) {
     std::vector<TouchUpSpot> spots;
     for (const UncoveredPatch& u : r.uncovered) {
       if (u.area_mm2 < job.plan.touch_up_min_mm2) continue;
       constexpr double kDeg = 3.14159265358979323846 / 180;
       spots.push_back({u.azimuth_begin_deg * kDeg, u.azimuth_end_deg * kDeg, u.z_min_mm, u.z_max_mm, u.area_mm2});
     }
-    if (!spots.empty()) {
-      const double before = r.coverage.coverage_fraction;
-      const std::vector<AzimuthRange> ranges = r.robot ? r.robot->ranges : std::vector<AzimuthRange>{};
-      r.touch_up = add_touch_up(r.plan, spots, plan_params, meridian, segp, ranges);
-      if (r.robot) {
-        r.robot->plan = r.plan;
-        resolve_reach(*r.robot, r.robot_setup);
-      }
-      verify_coverage();
-      r.plan.notes.push_back(fmt::format(
-          "touch-up: {} patch{} of >= {:.0f} mm2 cleaned by {} arc{} ({:.2f} m laser-on): coverage {:.2f} -> {:.2f} %",
-          r.touch_up.spots, r.touch_up.spots == 1 ? "" : "es", job.plan.touch_up_min_mm2, r.touch_up.arcs,
-          r.touch_up.arcs == 1 ? "" : "s", r.touch_up.clean_length_mm / 1000, 100 * before,
-          100 * r.coverage.coverage_fraction));
+    if (spots.empty()) break;
+    // What a round changes, to undo it.
+    const Plan plan_before = r.plan;
+    const std::optional<RegionsResult> robot_before = r.robot;
+    const CoverageResult coverage_before = r.coverage;
+    const std::vector<double> layers_before = r.layer_coverage;
+    const double apex_before = r.apex_coverage;
+    const std::vector<UncoveredPatch> uncovered_before = r.uncovered;
+    const double before = r.coverage.coverage_fraction;
+    const std::vector<AzimuthRange> ranges = r.robot ? r.robot->ranges : std::vector<AzimuthRange>{};
+    const TouchUpResult tu = add_touch_up(r.plan, spots, plan_params, meridian, segp, ranges);
+    if (r.robot) {
+      r.robot->plan = r.plan;
+      resolve_reach(*r.robot, r.robot_setup);
     }
+    verify_coverage();
+    if (!(r.coverage.coverage_fraction > before)) {
+      r.plan = plan_before;
+      r.robot = robot_before;
+      r.coverage = coverage_before;
+      r.layer_coverage = layers_before;
+      r.apex_coverage = apex_before;
+      r.uncovered = uncovered_before;
+      break;
+    }
+    r.touch_up.spots += tu.spots;
+    r.touch_up.arcs += tu.arcs;
+    r.touch_up.targets += tu.targets;
+    r.touch_up.clean_length_mm += tu.clean_length_mm;
+    r.touch_up_coverage.push_back(r.coverage.coverage_fraction);
+    r.plan.notes.push_back(fmt::format(
+        "touch-up round {}: {} patch{} of >= {:.0f} mm2 cleaned by {} arc{} ({:.2f} m laser-on): coverage {:.2f} -> {:.2f} %",
+        round + 1, tu.spots, tu.spots == 1 ? "" : "es", job.plan.touch_up_min_mm2, tu.arcs, tu.arcs == 1 ? "" : "s",
+        tu.clean_length_mm / 1000, 100 * before, 100 * r.coverage.coverage_fraction));
   }
   // Escape moves (robot/regions.hpp): the cell's joint moves start and end well clear of the part.
   // The inserted targets are laser-off approach/retract points: the coverage does not change, the

@@ -240,7 +240,8 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                        {"removed_area_m2", o.removed_area_m2}, {"wall_mm", o.wall_mm},         {"cut_mm", o.cut_mm}};
   }
   j["touch_up"] = {{"enabled", r.touch_up_enabled}, {"min_mm2", r.touch_up_min_mm2}, {"patches", r.touch_up.spots},
-                   {"arcs", r.touch_up.arcs}, {"targets", r.touch_up.targets}, {"clean_length_mm", r.touch_up.clean_length_mm}};
+                   {"arcs", r.touch_up.arcs}, {"targets", r.touch_up.targets}, {"clean_length_mm", r.touch_up.clean_length_mm},
+                   {"rounds", r.touch_up_coverage.size()}, {"coverage_after_rounds", r.touch_up_coverage}};
   if (r.robot) {
     const TurntableSetup& t = r.robot_setup.turntable;
     const auto& h = r.robot_setup.home_deg;

@@ -206,6 +206,8 @@ void validate(const PlanParams& p) {
           p.bridge_gap_mm, "must be in [0, 1000] mm");
   require(std::isfinite(p.touch_up_min_mm2) && p.touch_up_min_mm2 >= 0 && p.touch_up_min_mm2 <= 1e6, "plan.touch_up_min_mm2",
           p.touch_up_min_mm2, "must be in [0, 1e6] mm2");
+  require(p.touch_up_rounds >= 1 && p.touch_up_rounds <= 10, "plan.touch_up_rounds", static_cast<double>(p.touch_up_rounds),
+          "must be in [1, 10]");
   require(p.points.normal_k >= 3, "plan.normal_k", static_cast<double>(p.points.normal_k), "must be >= 3");
   validate(p.process);
 }

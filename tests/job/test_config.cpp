@@ -204,6 +204,8 @@ TEST(JobConfig, AbsurdValuesAreOutOfRangeNamingKeyValueAndRange) {
            Case{"robot.regions=2.5", "expected an integer, got '2.5'"},
            Case{"robot.regions=.nan", "expected an integer"},
            Case{"plan.normal_k=40000", "plan.normal_k = 40000 is out of range [3, 500]"},
+           Case{"plan.touch_up_rounds=0", "plan.touch_up_rounds = 0 is out of range [1, 10]"},
+           Case{"plan.touch_up_rounds=1.5", "expected an integer, got '1.5'"},
            Case{"preprocess.sor_k=2147483647", "preprocess.sor_k = 2147483647 is out of range [1, 500]"},
            Case{"segment.min_points=2147483648", "segment.min_points = 2147483648 is out of range"},
            Case{"robot.roll_step_deg=1e-9", "out of range: 0 (none) or [1, 360] degrees"},

@@ -138,6 +138,50 @@ TEST(TouchUp, RestoresTheTrueCoverageOfAGapWithArcsOnlyOverIt) {
   update_metrics(r.plan);
 }
 
+// Touch-up rounds against the ground truth: a one-sided scan of a squat ellipsoid dome (L/D 0.33)
+// whose scanned border is slanted, so that one round's arcs (each over a whole patch's azimuth and
+// height range) leave corners of the patches at the arcs' ends. One round ends under the coverage
+// gate; the rounds that follow each raise the coverage (on the TRUE surface too) until the gate
+// passes, and every target still passes the gate.
+TEST(TouchUp, RoundsCleanWhatTheFirstRoundLeftOnAOneSidedSquatDome) {
+  SynthParams sp;
+  sp.shape.kind = RadomeShapeKind::ellipsoid;
+  sp.shape.length_mm = 300;
+  sp.shape.diameter_mm = 900;
+  sp.points = 400000;
+  sp.views = 1;
+  sp.noise_mm = 0.3;
+  sp.pose = "random";
+  sp.seed = 3;
+  const SynthResult scan = synth_radome(sp);
+  JobConfig one;
+  one.plan.touch_up_rounds = 1;
+  const JobResult r1 = run_pipeline(scan.cloud, one, "squat");
+  JobConfig job;  // the default: up to 3 rounds
+  ASSERT_GE(job.plan.touch_up_rounds, 2);
+  const JobResult r = run_pipeline(scan.cloud, job, "squat");
+  ASSERT_EQ(r1.touch_up_coverage.size(), 1u);
+  ASSERT_GE(r.touch_up_coverage.size(), 2u);
+  // Each kept round raised the coverage, and the first one is the one-round plan's.
+  EXPECT_DOUBLE_EQ(r.touch_up_coverage.front(), r1.coverage.coverage_fraction);
+  for (std::size_t k = 1; k < r.touch_up_coverage.size(); ++k)
+    EXPECT_GT(r.touch_up_coverage[k], r.touch_up_coverage[k - 1]);
+  EXPECT_DOUBLE_EQ(r.touch_up_coverage.back(), r.coverage.coverage_fraction);
+  EXPECT_LT(r1.coverage.coverage_fraction, job.safety.min_coverage);  // one round: refused
+  EXPECT_GE(r.coverage.coverage_fraction, job.safety.min_coverage);   // the rounds: passed
+  EXPECT_TRUE(r.safety.ok()) << r.safety.summary();
+  // The same on the simulator's true surface (what the scan measured of it).
+  const CoverageParams cp = coverage_params(job);
+  const auto truth_of = [&](const JobResult& x) {
+    const test::TrueSamples ts = test::true_samples(sp.shape, x.frame.scan_to_part * scan.truth.pose, 2.5);
+    return test::true_coverage(ts, x, cp, sp.shape.length_mm).coverage;
+  };
+  const double t1 = truth_of(r1), t = truth_of(r);
+  EXPECT_GT(t, t1 + 0.001);
+  EXPECT_GE(t, job.safety.min_coverage - 0.005);  // the reported figure's tolerance (verify.TrueCoverage)
+  EXPECT_NEAR(r.coverage.coverage_fraction, t, 0.005);
+}
+
 TEST(TouchUp, ArcsAreCutAtRegionBordersAndStayInTheirRegion) {
   const Fixture& f = fixture();
   const CoverageParams cp = coverage_params(f.job);

@@ -69,7 +69,8 @@ struct JobResult {
   double apex_coverage = 0;            ///< the same for the top 5 % of the part's height
   UnscannedSummary unscanned;
   std::vector<UncoveredPatch> uncovered;  ///< the measured surface no footprint covers, largest first
-  TouchUpResult touch_up;                 ///< the touch-up pass (plan.touch_up), empty when none was needed
+  TouchUpResult touch_up;                 ///< the touch-up pass (plan.touch_up), all rounds; empty when none was needed
+  std::vector<double> touch_up_coverage;  ///< coverage_fraction after each kept touch-up round (its size: the rounds)
   /// The galvo line length the focus layering found in focus on average, when well under segment.h_mm
   /// (5 mm steps; 0: none to suggest), and the advice line (also in the plan's notes).
   double suggested_line_mm = 0;

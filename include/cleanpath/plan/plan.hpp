@@ -90,6 +90,7 @@ struct PlanParams {
   double bridge_gap_mm = 30;           ///< plan.bridge_gap_mm (the model's support map)
   bool touch_up = true;                ///< plan.touch_up: the touch-up pass over uncovered patches (plan/touch_up.hpp)
   double touch_up_min_mm2 = 100;       ///< plan.touch_up_min_mm2: smaller uncovered patches are left (and reported)
+  int touch_up_rounds = 3;             ///< plan.touch_up_rounds: at most this many touch-up rounds (each on what the last missed)
   /// Not a setting: the part's surface model the pipeline built (nullptr: stations in scan gaps are
   /// skipped and no support map is applied, as before the model existed). Not owned.
   const SurfaceModel* model = nullptr;

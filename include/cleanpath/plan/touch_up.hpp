@@ -16,8 +16,9 @@
 // the rest of the path's samples), then down (an approach) along the tool axis; the region's
 // retract follows the last arc. Touch-up targets have layer -1, slice -1 and
 // `touch_up` set; they are judged by the safety gate and the reachability solver like any other.
-// Limits: one round (what a touch-up arc misses is reported, not touched up again); arcs run at a
-// single height (a spot on a steep, strongly curved stretch may need the arcs stacked, as above).
+// One call is one round; the pipeline runs up to plan.touch_up_rounds of them, each over what the
+// last one missed, and drops a round that does not raise the coverage. Limits: arcs run at a single
+// height (a spot on a steep, strongly curved stretch may need the arcs stacked, as above).
 #include <string>
 #include <vector>
 
