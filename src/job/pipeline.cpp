@@ -223,12 +223,19 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   begin("verify");
   t0 = Clock::now();
   const CoverageParams cp = coverage_params(job);
-  // Coverage and its per-layer (by height) and apex band (top 5 % of the height) shares of the
-  // measured area.
-  const CoverageSamples coverage_on = coverage_samples(r.part, *r.model);  // the same for both verifications
-  const auto verify_coverage = [&] {
-    r.coverage = simulate_coverage(r.part, *r.model, coverage_on, r.plan.path, cp);
-    const SurfaceSamples& ss = r.coverage.samples;
+  // A path's verification: coverage and its per-layer (by height) and apex band (top 5 % of the
+  // height) shares of the measured area, and the uncovered patches.
+  const CoverageSamples coverage_on = coverage_samples(r.part, *r.model);  // the same for every verification
+  struct Verification {
+    CoverageResult coverage;
+    std::vector<double> layer_coverage;
+    double apex_coverage = 0;
+    std::vector<UncoveredPatch> uncovered;
+  };
+  const auto verify_coverage = [&](const Path& path) {
+    Verification v;
+    v.coverage = simulate_coverage(r.part, *r.model, coverage_on, path, cp);
+    const SurfaceSamples& ss = v.coverage.samples;
     const auto& layers = r.slices.layers;
     std::vector<double> n(layers.size(), 0.0), c(layers.size(), 0.0);
     const double top = r.model->top_z(), base = r.model->base_z();
@@ -237,18 +244,24 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     for (std::size_t i = 0; i < ss.positions.size(); ++i) {
       if (!ss.measured[i]) continue;
       const double z = ss.positions[i].z(), a = ss.area_mm2[i];
-      const bool hit = r.coverage.sample_count[i] > 0;
+      const bool hit = v.coverage.sample_count[i] > 0;
       std::size_t l = 0;
       while (l + 1 < layers.size() && z >= layers[l].z_max) ++l;
       if (!layers.empty()) n[l] += a, c[l] += hit ? a : 0.0;
       if (z >= apex_from) an += a, ac += hit ? a : 0.0;
     }
-    r.layer_coverage.clear();
-    for (std::size_t l = 0; l < n.size(); ++l) r.layer_coverage.push_back(n[l] > 0 ? c[l] / n[l] : 0.0);
-    r.apex_coverage = an > 0 ? ac / an : 0.0;
-    r.uncovered = uncovered_patches(r.coverage);
+    for (std::size_t l = 0; l < n.size(); ++l) v.layer_coverage.push_back(n[l] > 0 ? c[l] / n[l] : 0.0);
+    v.apex_coverage = an > 0 ? ac / an : 0.0;
+    v.uncovered = uncovered_patches(v.coverage);
+    return v;
   };
-  verify_coverage();
+  const auto keep = [&](Verification v) {
+    r.coverage = std::move(v.coverage);
+    r.layer_coverage = std::move(v.layer_coverage);
+    r.apex_coverage = v.apex_coverage;
+    r.uncovered = std::move(v.uncovered);
+  };
+  keep(verify_coverage(r.plan.path));
   r.coverage_before_touch_up = r.coverage.coverage_fraction;
 
   // The touch-up pass (issue 16): the uncovered patches above plan.touch_up_min_mm2 cleaned by short
@@ -256,7 +269,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   // plan.touch_up_rounds rounds, each over the patches the last one left (an arc placed for a whole
   // patch misses the corners of one that is cut by a slanted scan border: a one-sided squat dome
   // ended one round at 99.35 %, under the gate, and three at 99.59 %). A round that does not raise
-  // the coverage is undone and ends the pass.
+  // the coverage is dropped and ends the pass.
   r.touch_up_enabled = job.plan.touch_up;
   r.touch_up_min_mm2 = job.plan.touch_up_min_mm2;
   for (int round = 0; job.plan.touch_up && round < job.plan.touch_up_rounds; ++round) {
@@ -267,30 +280,21 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
       spots.push_back({u.azimuth_begin_deg * kDeg, u.azimuth_end_deg * kDeg, u.z_min_mm, u.z_max_mm, u.area_mm2});
     }
     if (spots.empty()) break;
-    // What a round changes, to undo it.
-    const Plan plan_before = r.plan;
-    const std::optional<RegionsResult> robot_before = r.robot;
-    const CoverageResult coverage_before = r.coverage;
-    const std::vector<double> layers_before = r.layer_coverage;
-    const double apex_before = r.apex_coverage;
-    const std::vector<UncoveredPatch> uncovered_before = r.uncovered;
+    // The round on copies, kept only when it raises the coverage (else it ends the pass).
     const double before = r.coverage.coverage_fraction;
     const std::vector<AzimuthRange> ranges = r.robot ? r.robot->ranges : std::vector<AzimuthRange>{};
-    const TouchUpResult tu = add_touch_up(r.plan, spots, plan_params, meridian, segp, ranges);
-    if (r.robot) {
-      r.robot->plan = r.plan;
-      resolve_reach(*r.robot, r.robot_setup);
+    Plan plan = r.plan;
+    const TouchUpResult tu = add_touch_up(plan, spots, plan_params, meridian, segp, ranges);
+    std::optional<RegionsResult> robot = r.robot;
+    if (robot) {
+      robot->plan = plan;
+      resolve_reach(*robot, r.robot_setup);
     }
-    verify_coverage();
-    if (!(r.coverage.coverage_fraction > before)) {
-      r.plan = plan_before;
-      r.robot = robot_before;
-      r.coverage = coverage_before;
-      r.layer_coverage = layers_before;
-      r.apex_coverage = apex_before;
-      r.uncovered = uncovered_before;
-      break;
-    }
+    Verification v = verify_coverage(plan.path);
+    if (!(v.coverage.coverage_fraction > before)) break;
+    r.plan = std::move(plan);
+    r.robot = std::move(robot);
+    keep(std::move(v));
     r.touch_up.spots += tu.spots;
     r.touch_up.arcs += tu.arcs;
     r.touch_up.targets += tu.targets;
