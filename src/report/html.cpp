@@ -506,10 +506,9 @@ ReportFiles write_report(const std::filesystem::path& plan_path, const nlohmann:
                          const ReportOptions& options) {
   const std::filesystem::path dir = plan_path.parent_path();
   ReportFiles files{dir / "report.html", dir / "preview.png", dir / kReportCloudFile};
-  // Validated first (one error, the same whatever runs first), then the page and the preview are
-  // made side by side (independent; each deterministic), and only then is anything written.
-  check_plan(plan);
-  cloud.check("report cloud");
+  // The page and the preview made side by side (independent; each deterministic), and only then
+  // is anything written. Both validate the plan and the cloud first, in the same order, so a bad
+  // input gives the same one error whichever task throws it.
   std::string html;
   std::vector<std::uint8_t> png;
   tbb::parallel_invoke([&] { html = report_html(plan, cloud, options); }, [&] { png = preview_png(plan, cloud); });
