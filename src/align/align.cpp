@@ -310,6 +310,7 @@ Frame align(const PointCloud& cloud, const AlignParams& params) {
         fits[c] = align_detail::fit_revolution(few, starts[c], Eigen::Vector3d::Zero(), screen);
       });
     };
+    const auto radome = [](const RevolutionFit& f) { return f.base_to_max_radius >= 0.8; };
     bool have = false;
     double best_score = 1e300;
     fit_starts(0, std::min<std::size_t>(3, starts.size()));
@@ -321,15 +322,14 @@ Frame align(const PointCloud& cloud, const AlignParams& params) {
       // for 24 more screening fits, the better part of the stage.
       if (c == 3) {
         const bool clean = best.trimmed_rms_mm / std::max(best.mean_radius_mm, 1e-9) < 0.25 * params.max_revolution_rms_ratio;
-        const bool decided = clean && best.base_to_max_radius >= 0.8 && best.axis_sigma_rad <= kAmbiguousAxisRad;
+        const bool decided = clean && radome(best) && best.axis_sigma_rad <= kAmbiguousAxisRad;
         if (best_score < 0.25 * params.max_revolution_rms_ratio || decided) break;
         fit_starts(3, starts.size());
       }
       const RevolutionFit& fit = fits[c];
-      const bool radome = fit.base_to_max_radius >= 0.8;
       // A clean planar rim perpendicular to the axis (rim_points > 0) decides between axes that fit
       // a near-spherical dome equally well (every axis through a sphere's centre does).
-      const double score = fit.trimmed_rms_mm / std::max(fit.mean_radius_mm, 1e-9) + (radome ? 0.0 : 1.0) +
+      const double score = fit.trimmed_rms_mm / std::max(fit.mean_radius_mm, 1e-9) + (radome(fit) ? 0.0 : 1.0) +
                            (fit.rim_points > 0 ? 0.0 : 0.5 * params.max_revolution_rms_ratio);
       log::debug("align: start {}: axis {} rms {:.4g} mm, base/max radius {:.3f}, rim {}", c, vec_text(fit.axis),
                  fit.rms_mm, fit.base_to_max_radius, fit.rim_points);
