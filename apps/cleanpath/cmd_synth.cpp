@@ -76,6 +76,9 @@ const Register reg{{"synth", "Simulate a radome scan with known ground truth (sy
                       app.add_flag("--stand", a->p.stand, "Add a base stand (plate + legs) under the rim");
                       app.add_option("--stand-fraction", a->p.stand_fraction,
                                      "Stand points as a fraction of --points (0.05; 0.3 is about the part's density)");
+                      app.add_option("--fixture", a->p.fixture_mm,
+                                     "Stand the part on a mounting ring this tall (mm; radius 1.04 R) on a table "
+                                     "(to 1.6 R), at the part's point density (0 = none)");
                       app.add_option("--inner", a->p.inner_wall_mm,
                                      "Hollow shell: scan the inner skin (the shape offset inward by WALL_MM) and the rim "
                                      "face too (0 = outer skin only)");

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "cleanpath/align/base.hpp"
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/core/log.hpp"
 
@@ -152,7 +153,10 @@ OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParam
       z[i] = q.z();
       phi[i] = std::atan2(q.y(), q.x());
     }
-    return find_base(z, r, phi, params.max_wall_mm + 5);
+    // The rim where the skin ends, walking down from the middle (align/base.hpp): a fixture ring
+    // under the rim looks like the wall to the run of wall-like bins (which then stops at its foot).
+    const BaseFit rim = fit_base(z, r, phi);
+    return rim.found ? rim.rim_z : find_base(z, r, phi, params.max_wall_mm + 5);
   };
   double zb = meridian(frame);
   auto count_below = [&](double base) {
@@ -320,10 +324,15 @@ OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParam
   }
   std::vector<std::uint8_t> keep(n, 1);
   std::vector<double> second_offsets;
+  // More than half the points below the base plane: the plane cut the part, not a stand under it
+  // (a CAD nose cone with outer_skin on lost 96 % of itself so): they stay, for the base step and
+  // the pipeline's removed-area check to judge.
+  const bool cut_below = n_below < n / 2;
   for (std::size_t i = 0; i < n; ++i) {
-    if (z[i] < -below) {
+    if (cut_below && z[i] < -below) {
       keep[i] = 0;
       ++res.removed_below;
+      res.below_points.push_back(cloud.positions[i]);
     } else if (inside && d[i] > cut) {
       keep[i] = 0;
       ++res.removed_inside;

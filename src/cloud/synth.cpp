@@ -34,7 +34,7 @@ constexpr double kFlyingFraction = 0.3;    ///< share of the outliers that are f
 constexpr std::size_t kClusterSize = 12;   ///< flying pixels per cluster
 
 // ---- Counter-based random numbers ------------------------------------------------------------
-enum Stream : std::uint64_t { surface = 1, noise, hole, box, flying, stand, pose_rng, inner, rim };
+enum Stream : std::uint64_t { surface = 1, noise, hole, box, flying, stand, pose_rng, inner, rim, fixture };
 
 
 struct Rng {
@@ -178,6 +178,8 @@ void validate(const SynthParams& p) {
     fail(fmt::format("synth: --hole-radius must be > 0 mm (got {})", p.hole_radius_mm));
   if (!(p.stand_fraction > 0 && p.stand_fraction <= 2))
     fail(fmt::format("synth: --stand-fraction must be in (0, 2] (got {})", p.stand_fraction));
+  if (!std::isfinite(p.fixture_mm) || p.fixture_mm < 0 || p.fixture_mm > 2 * p.shape.length_mm)
+    fail(fmt::format("synth: --fixture must be a ring height in [0, 2 x the length] mm (got {})", p.fixture_mm));
   if (!std::isfinite(p.inner_wall_mm) || p.inner_wall_mm < 0)
     fail(fmt::format("synth: --inner must be a wall thickness >= 0 mm (got {})", p.inner_wall_mm));
   const double R = 0.5 * p.shape.diameter_mm;
@@ -366,7 +368,7 @@ SynthResult synth_radome(const SynthParams& params) {
 
   // Stand: an annular plate 10 mm under the rim (0.85 R .. 1.15 R) on four cylindrical legs.
   const auto n_stand = params.stand ? static_cast<std::size_t>(std::llround(params.stand_fraction * static_cast<double>(n))) : 0;
-  std::vector<SurfaceSample> stand_pts(n_stand);
+  std::vector<SurfaceSample> stand_pts(n_stand);  // the fixture's points are appended
   {
     const double zp = -10.0, ri = 0.85 * R, ro = 1.15 * R;
     const double leg_r = 0.03 * D, leg_h = 0.4 * L;
@@ -388,6 +390,33 @@ SynthResult synth_radome(const SynthParams& params) {
     });
   }
 
+  // Fixture: a mounting ring (outer wall and top face) on a table, at the part's density per mm².
+  if (params.fixture_mm > 0) {
+    const double H = params.fixture_mm, ro = 1.04 * R, rt = 1.6 * R;
+    const double per_mm2 = static_cast<double>(n) / AreaSampler(prof).total();
+    const double a_wall = 2 * kPi * ro * H, a_top = kPi * (ro * ro - R * R), a_table = kPi * (rt * rt - ro * ro);
+    const double a_total = a_wall + a_top + a_table;
+    const auto n_fix = static_cast<std::size_t>(std::llround(per_mm2 * a_total));
+    const std::size_t first = stand_pts.size();
+    stand_pts.resize(first + n_fix);
+    for_each_index(n_fix, [&](std::size_t k) {
+      const double pick = rng.uniform(fixture, k, 0) * a_total;
+      const double u1 = rng.uniform(fixture, k, 1), phi = 2 * kPi * rng.uniform(fixture, k, 2);
+      const double c = std::cos(phi), sn = std::sin(phi);
+      SurfaceSample smp;
+      if (pick < a_wall) {
+        smp = {{ro * c, ro * sn, -u1 * H}, {c, sn, 0}};
+      } else {
+        const bool top = pick < a_wall + a_top;
+        const double r0 = top ? R : ro, r1 = top ? ro : rt;
+        const double r = std::sqrt(r0 * r0 + u1 * (r1 * r1 - r0 * r0));
+        smp = {{r * c, r * sn, top ? 0.0 : -H}, {0, 0, 1}};
+      }
+      if (params.noise_mm > 0) smp.p += params.noise_mm * rng.gauss(fixture, k, 3) * smp.n;
+      stand_pts[first + k] = smp;
+    });
+  }
+
   // Assemble in the file frame: surface points (in sample order), outliers, stand.
   for (std::size_t i = 0; i < n; ++i) {
     if (state[i] == 1) ++truth.occluded_removed;
@@ -395,10 +424,10 @@ SynthResult synth_radome(const SynthParams& params) {
   }
   truth.surface_points = n - truth.occluded_removed - truth.hole_removed;
   truth.outlier_points = n_out;
-  truth.stand_points = n_stand;
+  truth.stand_points = stand_pts.size();
   truth.inner_points = inner_pts.size();
   truth.rim_points = rim_pts.size();
-  const std::size_t total = truth.surface_points + inner_pts.size() + rim_pts.size() + n_out + n_stand;
+  const std::size_t total = truth.surface_points + inner_pts.size() + rim_pts.size() + n_out + stand_pts.size();
   PointCloud& cloud = res.cloud;
   cloud.positions.resize(total);
   cloud.normals.resize(total);
@@ -422,7 +451,7 @@ SynthResult synth_radome(const SynthParams& params) {
     cloud.normals[o] = Eigen::Vector3f::Zero();  // an outlier has no surface
     res.label[o++] = 1;
   }
-  for (std::size_t k = 0; k < n_stand; ++k) {
+  for (std::size_t k = 0; k < stand_pts.size(); ++k) {
     cloud.positions[o] = (pose * stand_pts[k].p).cast<float>();
     cloud.normals[o] = (rot * stand_pts[k].n).cast<float>();
     res.label[o++] = 2;
@@ -465,7 +494,7 @@ std::string truth_to_json(const SynthTruth& t, const SynthParams& p) {
   j["seed"] = t.seed;
   j["params"] = {{"points", p.points},     {"views", p.views},   {"noise_mm", p.noise_mm},
                  {"outliers", p.outliers}, {"holes", p.holes},   {"hole_radius_mm", p.hole_radius_mm},
-                 {"stand", p.stand},       {"pose", p.pose},     {"inner_wall_mm", p.inner_wall_mm},
+                 {"stand", p.stand},       {"fixture_mm", p.fixture_mm}, {"pose", p.pose},     {"inner_wall_mm", p.inner_wall_mm},
                  {"flip", p.flip}};
   ojson holes = ojson::array();
   for (const auto& c : t.hole_centres) holes.push_back(vec3(c));

@@ -33,6 +33,9 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "cleanpath/align/align.hpp"
 #include "cleanpath/cloud/point_cloud.hpp"
@@ -59,6 +62,9 @@ struct OuterSkinResult {
   std::size_t removed_inside = 0;   ///< inner skin, rim face, anything inside the outer skin
   std::size_t removed_below = 0;    ///< below the base plane (stand, table)
   double removed_area_m2 = 0;       ///< estimate: removed points at the outer skin's point density
+  /// The points removed below the base plane (input frame), for the pipeline's check that they are
+  /// not the part (job/pipeline.hpp check_removals); more than half the points are never removed so.
+  std::vector<Eigen::Vector3f> below_points;
   double wall_mm = 0;               ///< median offset of the second sheet (0 without one)
   double cut_mm = 0;                ///< the offset beyond which points were removed
   double seconds = 0;

@@ -63,7 +63,9 @@ struct RadomeShape {
 /// skin only). Valid while w is below the smallest radius of curvature of the profile and below R.
 /// flip: the part lies apex down: a 180 deg turn about x is applied before the pose (truth.pose is
 /// the whole shape -> file transform, the flip included).
-/// Cloud order: outer surface points, inner skin, rim face, outliers (normal 0, 0, 0), stand points.
+/// Fixture (fixture_mm = H > 0): a mounting ring and a table under the rim, see SynthParams::fixture_mm.
+/// Cloud order: outer surface points, inner skin, rim face, outliers (normal 0, 0, 0), stand points
+/// (the stand's, then the fixture's).
 struct SynthParams {
   RadomeShape shape;
   std::size_t points = 200000;      ///< points on the surface before defects (area-uniform)
@@ -76,6 +78,11 @@ struct SynthParams {
   /// Stand points as a fraction of `points` (0.05: sparser than the part, 0.3: about the part's
   /// density per mm², as a scanner sees a stand beside the part); in (0, 2].
   double stand_fraction = 0.05;
+  /// > 0: the part stands on a mounting ring this tall (mm) on a table, as radomes are scanned in a
+  /// shop (issue 26): the ring's outer wall (radius 1.04 R, z in [-fixture_mm, 0]), its top face
+  /// beside the rim (R .. 1.04 R at z = 0) and the table (z = -fixture_mm, 1.04 R .. 1.6 R), all at
+  /// the part's point density per mm², not occluded, label 2 (stand).
+  double fixture_mm = 0.0;
   std::string pose = "identity";    ///< identity | random | "rx,ry,rz,tx,ty,tz" (deg, mm)
   std::uint64_t seed = 1;
   double inner_wall_mm = 0.0;       ///< > 0: hollow shell of this wall, inner skin and rim face scanned too

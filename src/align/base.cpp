@@ -1,0 +1,257 @@
+// The base rim from the skin alone (issue 26). See align/base.hpp for the method and its limits.
+#include "cleanpath/align/base.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <numbers>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "cleanpath/core/error.hpp"
+#include "cleanpath/core/log.hpp"
+
+namespace cleanpath {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr int kSectors = 36;  // also in BaseFit::summary
+constexpr int kHistory = 8;             ///< kept bins the prediction and references look back on
+constexpr double kMinOccupancy = 0.5;   ///< of the reference bins' sectors
+constexpr double kMinCount = 0.3;       ///< of the reference bins' points
+constexpr double kSpreadFactor = 3.0;   ///< a bin whose radii spread wider than 3x (+3 mm) is a face
+constexpr double kSpreadSlackMm = 3.0;
+constexpr int kStopRun = 2;             ///< bins in a row that do not continue the skin end it
+constexpr std::size_t kMinPoints = 200;
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const auto k = static_cast<std::ptrdiff_t>(std::llround(q * static_cast<double>(v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[static_cast<std::size_t>(k)];
+}
+
+int sector_of(double a) {
+  return std::clamp(static_cast<int>((a + kPi) / (2 * kPi) * kSectors), 0, kSectors - 1);
+}
+
+/// One height bin of the walk.
+struct Bin {
+  std::vector<double> r;
+  unsigned long long sectors = 0;
+  double median = 0, spread = 0;
+  int occupancy() const { return __builtin_popcountll(sectors); }
+};
+
+/// What the walk kept: bin index, centre height, median radius, spread, count, occupancy.
+struct Kept {
+  int bin;
+  double z, median, spread;
+  std::size_t count;
+  int occupancy;
+};
+
+/// The line through the last kept bins' (z, median radius), evaluated at z.
+double predict_radius(const std::vector<Kept>& kept, double z) {
+  const std::size_t m = std::min<std::size_t>(kept.size(), kHistory);
+  if (m == 1) return kept.back().median;
+  double sz = 0, sr = 0, szz = 0, szr = 0;
+  for (std::size_t k = kept.size() - m; k < kept.size(); ++k) {
+    sz += kept[k].z, sr += kept[k].median, szz += kept[k].z * kept[k].z, szr += kept[k].z * kept[k].median;
+  }
+  const double md = static_cast<double>(m), den = md * szz - sz * sz;
+  if (std::abs(den) < 1e-12) return sr / md;
+  const double slope = (md * szr - sz * sr) / den;
+  return (sr - slope * sz) / md + slope * z;
+}
+
+}  // namespace
+
+BaseFit fit_base(const PointCloud& cloud, const BaseParams& params, const std::vector<Eigen::Vector3f>& extra) {
+  const std::size_t n = cloud.size() + extra.size();
+  std::vector<double> z(n), r(n), phi(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f& p = i < cloud.size() ? cloud.positions[i] : extra[i - cloud.size()];
+    z[i] = p.z();
+    r[i] = std::hypot(static_cast<double>(p.x()), static_cast<double>(p.y()));
+    phi[i] = std::atan2(static_cast<double>(p.y()), static_cast<double>(p.x()));
+  }
+  return fit_base(z, r, phi, params, cloud.size());
+}
+
+BaseFit fit_base(const std::vector<double>& z, const std::vector<double>& r, const std::vector<double>& phi,
+                 const BaseParams& params, std::size_t n_walk) {
+  if (!(params.below_mm >= 0) || !std::isfinite(params.below_mm))
+    fail(fmt::format("base: below_mm must be >= 0 mm, got {}", params.below_mm));
+  BaseFit fit;
+  const std::size_t n = z.size();
+  const std::size_t nw = std::min(n_walk, n);  // the walk's points; the rest join the rim's descent only
+  fit.keep.assign(n, 1);
+  if (nw < kMinPoints) return fit;
+  const std::vector<double> zw(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(nw));
+  const double z_lo = *std::min_element(zw.begin(), zw.end());
+  const double z_mid = quantile(zw, 0.5);
+  if (!(z_mid > z_lo)) return fit;
+
+  // The bin: about 4 points per sector per bin in the lower half (the walk's range).
+  std::size_t n_lower = 0;
+  for (double v : zw) n_lower += v <= z_mid;
+  const double per_mm = static_cast<double>(n_lower) / (z_mid - z_lo);
+  const double b = std::clamp(4.0 * kSectors / std::max(per_mm, 1e-9), 0.5, 4.0);
+  fit.bin_mm = b;
+  const int nb = std::clamp(static_cast<int>(std::ceil((z_mid - z_lo) / b)) + 1, 2, 200000);
+  std::vector<Bin> bins(static_cast<std::size_t>(nb));
+  for (std::size_t i = 0; i < nw; ++i) {
+    if (z[i] > z_lo + nb * b) continue;
+    const int k = std::clamp(static_cast<int>((z[i] - z_lo) / b), 0, nb - 1);
+    Bin& bin = bins[static_cast<std::size_t>(k)];
+    bin.r.push_back(r[i]);
+    bin.sectors |= 1ULL << sector_of(phi[i]);
+  }
+  for (Bin& bin : bins)
+    if (!bin.r.empty()) {
+      bin.median = quantile(bin.r, 0.5);
+      bin.spread = quantile(bin.r, 0.75) - quantile(bin.r, 0.25);  // robust to a quarter of strays
+    }
+
+  // The walk down from the median height (see the header).
+  std::vector<Kept> kept;
+  int failed = 0;
+  fit.stop = "the lowest point";
+  auto median_of = [&](auto field) {
+    std::vector<double> v;
+    for (std::size_t k = kept.size() - std::min<std::size_t>(kept.size(), kHistory); k < kept.size(); ++k)
+      v.push_back(field(kept[k]));
+    return quantile(v, 0.5);
+  };
+  double noise = 0;
+  for (int k = nb - 1; k >= 0; --k) {
+    const Bin& bin = bins[static_cast<std::size_t>(k)];
+    const double zc = z_lo + (k + 0.5) * b;
+    if (kept.empty()) {
+      if (bin.r.size() >= 10) kept.push_back({k, zc, bin.median, bin.spread, bin.r.size(), bin.occupancy()});
+      continue;
+    }
+    const double ref_count = median_of([](const Kept& q) { return static_cast<double>(q.count); });
+    const double ref_occ = median_of([](const Kept& q) { return static_cast<double>(q.occupancy); });
+    const double ref_spread = median_of([](const Kept& q) { return q.spread; });
+    noise = ref_spread / 1.349;  // the interquartile range of a normal distribution: 1.349 sigma
+    const double pred = predict_radius(kept, zc);
+    const double tol = std::max({2.0, 0.01 * pred, 4 * noise});
+    std::string why;
+    if (static_cast<double>(bin.r.size()) < kMinCount * ref_count || bin.occupancy() < kMinOccupancy * ref_occ)
+      why = "the skin ends";
+    else if (bin.spread > kSpreadFactor * ref_spread + kSpreadSlackMm)
+      why = "a horizontal face (a table, a plate?)";
+    else if (std::abs(bin.median - pred) > tol)
+      why = bin.median > pred ? "a step out to a wider surface (a fixture ring?)" : "a step in to a narrower surface (a post?)";
+    if (why.empty()) {
+      kept.push_back({k, zc, bin.median, bin.spread, bin.r.size(), bin.occupancy()});
+      failed = 0;
+      continue;
+    }
+    log::debug("base: bin {} (z {:.2f}) stops the skin: {} (count {} / {:.0f}, sectors {} / {:.0f}, median {:.2f} / {:.2f} "
+               "+- {:.2f}, spread {:.2f} / {:.2f})", k, zc, why, bin.r.size(), ref_count, bin.occupancy(), ref_occ,
+               bin.median, pred, tol, bin.spread, ref_spread);
+    if (failed == 0) fit.stop = why;
+    if (++failed >= kStopRun) break;
+  }
+  if (failed < kStopRun) fit.stop = "the lowest point";
+  if (kept.size() < 3) return fit;
+  log::debug("base: the walk kept {} bins of {:.2f} mm from z {:.2f} down to {:.2f} (lowest point {:.2f})", kept.size(), b,
+             kept.front().z, kept.back().z, z_lo);
+
+  // The rim: per sector, down the skin's own points from the last kept bin while each next lower
+  // point on the wall is within 2 bins of the one above (the outlier removal thins the skin towards
+  // its edge, which the bins' counts take for its end; a flying pixel under the rim is farther);
+  // the median over the sectors.
+  const Kept& last = kept.back();
+  const double z_bottom = z_lo + last.bin * b;
+  const double tol = std::max({2.0, 0.01 * last.median, 4 * noise});
+  std::vector<std::vector<double>> wall(kSectors);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (z[i] > z_bottom + 2 * b) continue;
+    if (std::abs(r[i] - predict_radius(kept, std::max(z[i], z_bottom))) > tol) continue;
+    wall[static_cast<std::size_t>(sector_of(phi[i]))].push_back(z[i]);
+  }
+  std::vector<double> sector_min(kSectors, std::numeric_limits<double>::infinity());
+  for (int sct = 0; sct < kSectors; ++sct) {
+    std::vector<double>& w = wall[static_cast<std::size_t>(sct)];
+    std::sort(w.begin(), w.end(), std::greater<>());
+    if (w.empty() || w.front() < z_bottom) continue;  // no skin of this sector at the last kept bin
+    double low = w.front();
+    for (double v : w) {
+      if (low - v > 2 * b) break;
+      low = v;
+    }
+    sector_min[static_cast<std::size_t>(sct)] = low;
+  }
+  std::vector<double> heights;
+  std::vector<int> which;
+  for (int s = 0; s < kSectors; ++s)
+    if (std::isfinite(sector_min[static_cast<std::size_t>(s)])) {
+      heights.push_back(sector_min[static_cast<std::size_t>(s)]);
+      which.push_back(s);
+    }
+  if (heights.empty()) return fit;
+  fit.found = true;
+  fit.sectors = static_cast<int>(heights.size());
+  fit.rim_z = quantile(heights, 0.5);
+  fit.rim_radius_mm = last.median;
+  fit.noise_mm = noise;
+  // The rim plane's tilt: z = a + b cos phi + c sin phi over the sectors (when they span enough).
+  if (heights.size() >= 6) {
+    Eigen::MatrixXd A(static_cast<Eigen::Index>(heights.size()), 3);
+    Eigen::VectorXd y(static_cast<Eigen::Index>(heights.size()));
+    for (std::size_t k = 0; k < heights.size(); ++k) {
+      const double phi = -kPi + (which[k] + 0.5) * 2 * kPi / kSectors;
+      A.row(static_cast<Eigen::Index>(k)) << 1.0, std::cos(phi), std::sin(phi);
+      y(static_cast<Eigen::Index>(k)) = heights[k];
+    }
+    const Eigen::Matrix3d AtA = A.transpose() * A;
+    if (std::abs(AtA.determinant()) > 1e-9 * std::pow(static_cast<double>(heights.size()), 3)) {
+      const Eigen::Vector3d c = AtA.ldlt().solve(A.transpose() * y);
+      fit.tilt_deg = std::atan2(std::hypot(c(1), c(2)), std::max(last.median, 1.0)) * 180 / kPi;
+    }
+  }
+
+  // Below the rim: not the part. In the rim band, points off the wall (a fixture's top face, the
+  // rim face left of a hollow shell, flying pixels) are not the skin either.
+  fit.below_mm = params.below_mm > 0 ? params.below_mm : std::max(0.5 * b, 1.0 + 3 * noise);
+  const double cut = fit.rim_z - fit.below_mm, band_top = std::max(fit.rim_z, z_bottom) + 2 * b;
+  fit.band_top_z = band_top;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool below = z[i] < cut;
+    const bool off_wall = !below && z[i] < band_top && std::abs(r[i] - predict_radius(kept, std::max(z[i], fit.rim_z))) > tol;
+    if (!below && !off_wall) continue;
+    fit.keep[i] = 0;
+    ++fit.removed;
+    fit.removed_depth_mm = std::max(fit.removed_depth_mm, fit.rim_z - z[i]);
+    fit.removed_max_radius_mm = std::max(fit.removed_max_radius_mm, r[i]);
+  }
+  return fit;
+}
+
+std::string BaseFit::summary() const {
+  if (!found) return "base: no rim found (the part frame's base stays)";
+  std::string s = fmt::format("base: the rim (radius {:.1f} mm, {} of {} sectors, plane tilt {:.2f} deg) is {:+.2f} mm from the "
+                              "first base estimate", rim_radius_mm, sectors, 36, tilt_deg, rim_z);
+  if (restored > 0) s += fmt::format("; {} points the outlier removal dropped at the rim taken back", restored);
+  if (removed == 0) return s + "; nothing below it";
+  return s + fmt::format("; {} points below it or off the wall at it removed as not the part (outliers, a fixture, a "
+                         "table: down to {:.0f} mm below the rim, out to {:.0f} mm from the axis; the skin stops at {})",
+                         removed, removed_depth_mm, removed_max_radius_mm, stop);
+}
+
+void move_origin_to_rim(Frame& frame, const BaseFit& base) {
+  if (base.rim_z == 0) return;
+  Eigen::Isometry3d shift = Eigen::Isometry3d::Identity();
+  shift.translation() = Eigen::Vector3d(0, 0, -base.rim_z);
+  frame.scan_to_part = shift * frame.scan_to_part;
+  frame.origin_scan += frame.axis_scan * base.rim_z;
+  frame.height_mm = std::max(0.0, frame.height_mm - base.rim_z);
+}
+
+}  // namespace cleanpath
