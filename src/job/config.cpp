@@ -626,6 +626,12 @@ const std::vector<KeyDef>& keys() {
       {"safety.clearance_mm", "smallest distance from the laser head (tool point and body) to any scan point (mm); [0, 1000] mm",
        [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.clearance_mm = number(n, c, {0, 1000, "mm"}); },
        [](const JobConfig& j) { return num(j.safety.clearance_mm); }},
+      {"safety.max_removed_fraction",
+       "never a PASS for part of the part: a plan is refused when the outer-skin or base step removed more than this share "
+       "of the part (points on the skin's continuation below the rim, or taken from inside without a second sheet to show "
+       "for it); [0, 1] (1 accepts any)",
+       [](JobConfig& j, const YAML::Node& n, const Ctx& c) { j.safety.max_removed_fraction = number(n, c, {0, 1}); },
+       [](const JobConfig& j) { return num(j.safety.max_removed_fraction); }},
       {"safety.max_calibration_rms_mm",
        "largest RMS residual a robot.calibration file may record (mm; `plan` refuses more); files recording none "
        "(hand-written, older) and inline matrices are not checked; [0.001, 100] mm",

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <limits>
 #include <tuple>
@@ -78,13 +79,140 @@ std::string not_calibrated_line(const std::string& placement_source) {
 }
 
 std::pair<const char*, const char*> stage_units(const std::string& stage) {
-  if (stage == "voxel_grid" || stage == "outlier_removal" || stage == "outer_skin" || stage == "align")
+  if (stage == "voxel_grid" || stage == "outlier_removal" || stage == "outer_skin" || stage == "align" ||
+      stage == "base")
     return {"points", "points"};
   if (stage == "segment") return {"points", "slices"};
   if (stage == "plan") return {"slices", "targets"};
   if (stage == "robot") return {"targets", "regions"};
   if (stage == "verify") return {"targets", "violations"};
   return {"", ""};
+}
+
+namespace {
+
+/// The base step (align/base.hpp) in the pipeline: the rim found on the part with the points the
+/// outlier removal dropped beside it (it thins the skin towards its edge: a boundary point's
+/// neighbours all lie on one side; in a clean 120 k point scan the bottom 6 mm of the wall were all
+/// but gone, and align's base estimate 9 mm too high); the frame moved onto the rim, what lies below
+/// it removed from pre.cloud and part, the dropped points on the wall in the rim band taken back.
+/// Returns the removed points in the final part frame.
+std::vector<Eigen::Vector3f> cut_at_rim(JobResult& r) {
+  std::vector<Eigen::Vector3f> removed;
+  const std::size_t n_part = r.part.size();
+  const Eigen::Isometry3f to_part = r.frame.scan_to_part.cast<float>();
+  std::vector<Eigen::Vector3f> dropped;
+  dropped.reserve(r.pre.dropped.size());
+  for (const Eigen::Vector3f& d : r.pre.dropped) dropped.push_back(to_part * d);
+  r.base = fit_base(r.part, BaseParams{}, dropped);
+  if (!r.base.found) return removed;
+  // What the base removes of the part (its figures over the part's points, not the dropped ones).
+  const auto dz = Eigen::Vector3f(0, 0, static_cast<float>(r.base.rim_z));
+  std::vector<std::uint8_t> keep(r.base.keep.begin(), r.base.keep.begin() + static_cast<std::ptrdiff_t>(n_part));
+  r.base.removed = 0, r.base.removed_depth_mm = 0, r.base.removed_max_radius_mm = 0;
+  for (std::size_t i = 0; i < n_part; ++i) {
+    if (keep[i]) continue;
+    const Eigen::Vector3f& p = r.part.positions[i];
+    removed.push_back(p - dz);
+    ++r.base.removed;
+    r.base.removed_depth_mm = std::max(r.base.removed_depth_mm, r.base.rim_z - p.z());
+    r.base.removed_max_radius_mm = std::max(r.base.removed_max_radius_mm, std::hypot(double(p.x()), double(p.y())));
+  }
+  if (r.base.removed > 0) r.pre.cloud.filter(keep);
+  // The dropped points on the wall in the rim band go back into the cloud (normal: radial).
+  const Eigen::Matrix3f to_scan = r.frame.scan_to_part.linear().transpose().cast<float>();
+  for (std::size_t k = 0; k < dropped.size(); ++k) {
+    const Eigen::Vector3f& p = dropped[k];
+    if (!r.base.keep[n_part + k] || p.z() > r.base.band_top_z) continue;
+    r.pre.cloud.positions.push_back(r.pre.dropped[k]);
+    if (r.pre.cloud.has_normals()) r.pre.cloud.normals.push_back(to_scan * Eigen::Vector3f(p.x(), p.y(), 0).normalized());
+    if (r.pre.cloud.has_colors()) r.pre.cloud.colors.push_back(Rgb{});
+    if (r.pre.cloud.has_intensity()) r.pre.cloud.intensity.push_back(0.0f);
+    ++r.base.restored;
+  }
+  if (r.base.restored > 0) r.pre.cloud.faces.clear();
+  r.base.keep.clear();
+  move_origin_to_rim(r.frame, r.base);
+  r.part = to_part_frame(r.pre.cloud, r.frame);
+  if (r.base.removed > 0 || r.base.restored > 0) log::info("{}", r.base.summary());
+  return removed;
+}
+
+/// Escape moves that clear the part (robot/regions.hpp add_escapes). Where a joint move with robot.escape_mm escapes comes closer to the part than
+/// safety.clearance_mm, longer escapes along the tool axis (1.5, 2 and 3 times, each shortened where
+/// the arm cannot reach it), then the same lifted up the part's axis to above the apex, are tried and
+/// the first that clears every move is kept (a first part of issue 27's route search: the default
+/// demo's home move from its last region cut 26 mm into the part once the lowest ring reached the
+/// true rim, and longer escapes alone made it worse). None clearing: the configured one, and the
+/// gate says which move. r.robot and r.plan take the chosen path; returns the inserted indices.
+std::vector<std::size_t> add_clear_escapes(JobResult& r, const JobConfig& job) {
+  const HeadBody head{job.plan.focal_mm, job.tool.head_length_mm, job.tool.head_radius_mm};
+  std::optional<RegionsResult> chosen;
+  std::vector<std::size_t> added;
+  double used = job.robot.escape_mm;
+  // The lifted escapes end above the apex by the head's length and the clearance (EscapeParams::lift_to_z).
+  const double above = r.model->top_z() + job.tool.head_length_mm + job.safety.clearance_mm;
+  bool lifted = false, clear = false;
+  for (int attempt = 0; attempt < 8 && !clear; ++attempt) {
+    const bool lift = attempt >= 4;
+    const double f = std::array<double, 4>{1.0, 1.5, 2.0, 3.0}[static_cast<std::size_t>(attempt % 4)];
+    RegionsResult trial = *r.robot;
+    EscapeParams ep{std::min(job.robot.escape_mm * f, 2000.0), 50, job.plan.travel_speed_mm_s};
+    if (lift) ep.lift_to_z = above;
+    std::vector<std::size_t> add = add_escapes(trial, r.robot_setup, ep);
+    clear = joint_move_clearance(trial, r.robot_setup, *r.model, head, job.safety.clearance_mm).empty();
+    if (!chosen || clear) chosen = std::move(trial), added = std::move(add), used = ep.escape_mm, lifted = lift;
+  }
+  *r.robot = std::move(*chosen);
+  r.plan = r.robot->plan;
+  if (used != job.robot.escape_mm || lifted)
+    r.plan.notes.push_back(fmt::format("escape: the joint moves clear the part with {:.0f} mm escapes along the tool axis{} "
+                                        "(robot.escape_mm {:.0f} alone passed closer than safety.clearance_mm {:.0f})",
+                                        used, lifted ? fmt::format(", lifted up the axis to {:.0f} mm", above) : "",
+                                        job.robot.escape_mm, job.safety.clearance_mm));
+  return added;
+}
+
+}  // namespace
+
+RemovalCheck check_removals(const PointCloud& part, const std::vector<Eigen::Vector3f>& removed,
+                            const OuterSkinResult& outer_skin, double max_fraction) {
+  RemovalCheck c;
+  c.part_points = part.size();
+  c.removed_points = removed.size();
+  c.inner_sheet_points = outer_skin.second_sheet ? outer_skin.removed_inside : 0;
+  // Removed from the inside without a second sheet to show for it (outer_skin on): part of the part.
+  const std::size_t inside_unexplained = outer_skin.second_sheet ? 0 : outer_skin.removed_inside;
+  c.part_removed_points = inside_unexplained;
+  if (!removed.empty()) {
+    PointCloud all;
+    all.positions = part.positions;
+    all.positions.insert(all.positions.end(), removed.begin(), removed.end());
+    const BaseFit again = fit_base(all);
+    // The skin goes on below the rim by more than a few bins: what lies on it was the part.
+    if (again.found && again.rim_z < -std::max(20.0, 5 * again.bin_mm)) {
+      c.skin_continues_to_mm = again.rim_z;
+      for (std::size_t k = 0; k < removed.size(); ++k)
+        c.part_removed_points += again.keep[part.size() + k] != 0;
+    }
+  }
+  const double denom = static_cast<double>(c.part_points + c.part_removed_points);
+  c.part_removed_fraction = denom > 0 ? static_cast<double>(c.part_removed_points) / denom : 0;
+  c.refused = c.part_removed_fraction > max_fraction;
+  return c;
+}
+
+std::string RemovalCheck::describe(double area_per_point_mm2, double max_fraction) const {
+  std::string s = fmt::format("removed: {} of {} points ({:.0f} %, ~{:.3f} m2) were part of the part", part_removed_points,
+                              part_points + part_removed_points, 100 * part_removed_fraction,
+                              1e-6 * area_per_point_mm2 * static_cast<double>(part_removed_points));
+  if (skin_continues_to_mm < 0)
+    s += fmt::format(" (the skin continues {:.0f} mm below the rim the plan starts at: the outer-skin or base step cut the part there)",
+                     -skin_continues_to_mm);
+  if (refused)
+    s += fmt::format("; over safety.max_removed_fraction {:.2f}: refused (set it to 1 to plan what is left anyway, or "
+                     "preprocess.outer_skin=off)", max_fraction);
+  return s;
 }
 
 JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::string& scan_name,
@@ -135,6 +263,16 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   r.frame = align(r.pre.cloud, job.align);
   r.part = to_part_frame(r.pre.cloud, r.frame);
   ended({"align", r.pre.cloud.size(), r.part.size(), since(t0)});
+
+  // The base rim from the skin alone (issue 26, align/base.hpp): the part frame's origin moves onto
+  // it, and what lies below it (outliers under the rim, a fixture ring, a table) is not the part.
+  begin("base");
+  t0 = Clock::now();
+  std::vector<Eigen::Vector3f> removed = cut_at_rim(r);  // what the base took away, final part frame
+  for (const Eigen::Vector3f& p : r.outer_skin.below_points) removed.push_back((r.frame.scan_to_part * p.cast<double>()).cast<float>());
+  r.outer_skin.below_points.clear();
+  r.removal = check_removals(r.part, removed, r.outer_skin, job.safety.max_removed_fraction);
+  ended({"base", r.part.size() + r.base.removed - r.base.restored, r.part.size(), since(t0)});
 
   // One surface model of the part for the segmentation's focus layering, the planner and the
   // verifier (plan/surface_model.hpp).
@@ -211,6 +349,9 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     }
   }
 
+  // Every removal is a note (issue 26): what was taken away from the scan as not the part.
+  if (r.outer_skin.applied) r.plan.notes.push_back(r.outer_skin.summary());
+  if (r.base.removed > 0) r.plan.notes.push_back(r.base.summary());
   for (const std::string& a : r.plan_advice) r.plan.notes.push_back(a);
   if (r.robot && job.robot.turntable && job.turntable.coordinated)
     for (const char* d : {"krl", "urscript"})
@@ -309,9 +450,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   // The inserted targets are laser-off approach/retract points: the coverage does not change, the
   // per-target figures get the non-clean entries at their places.
   if (r.robot && job.robot.escape_mm > 0) {
-    const EscapeParams ep{job.robot.escape_mm, 50, job.plan.travel_speed_mm_s};
-    const std::vector<std::size_t> added = add_escapes(*r.robot, r.robot_setup, ep);
-    r.plan = r.robot->plan;
+    const std::vector<std::size_t> added = add_clear_escapes(r, job);
     CoverageResult& c = r.coverage;
     for (const std::size_t at : added) {
       const auto pos = static_cast<std::ptrdiff_t>(at);
@@ -388,6 +527,13 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     const HeadBody head{job.plan.focal_mm, job.tool.head_length_mm, job.tool.head_radius_mm};
     for (std::string& f : joint_move_clearance(*r.robot, r.robot_setup, *r.model, head, job.safety.clearance_mm))
       r.safety.plan_failures.push_back(std::move(f));
+  }
+  // Never a PASS for part of the part (issue 26): removals that took the part itself.
+  if (r.removal.part_removed_points > 0) {
+    const double per_point = r.part.empty() ? 0 : r.coverage.model_area_m2 * 1e6 / static_cast<double>(r.part.size());
+    const std::string line = r.removal.describe(per_point, job.safety.max_removed_fraction);
+    r.plan.notes.push_back(line);
+    if (r.removal.refused) r.safety.plan_failures.push_back(line);
   }
   // The coverage gate (issue 16): every patch cleaned once, or the plan is refused with the patches named.
   if (r.coverage.measured_area_m2 > 0 && r.coverage.coverage_fraction < job.safety.min_coverage) {

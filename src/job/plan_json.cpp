@@ -239,6 +239,24 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
                        {"removed_inside", o.removed_inside}, {"removed_below", o.removed_below},
                        {"removed_area_m2", o.removed_area_m2}, {"wall_mm", o.wall_mm},         {"cut_mm", o.cut_mm}};
   }
+  {
+    const BaseFit& b = r.base;
+    j["base"] = {{"found", b.found},           {"rim_shift_mm", b.rim_z},   {"rim_radius_mm", b.rim_radius_mm},
+                 {"tilt_deg", b.tilt_deg},     {"sectors", b.sectors},      {"noise_mm", b.noise_mm},
+                 {"bin_mm", b.bin_mm},         {"below_mm", b.below_mm},    {"restored_points", b.restored}};
+    j["stand"] = {{"removed_points", b.removed}, {"depth_below_rim_mm", b.removed_depth_mm},
+                  {"max_radius_mm", b.removed_max_radius_mm}, {"skin_stops_at", b.stop},
+                  {"outer_skin_below_points", r.outer_skin.removed_below}};
+    const RemovalCheck& m = r.removal;
+    j["removed"] = {{"part_points", m.part_points},
+                    {"removed_points", m.removed_points},
+                    {"inner_sheet_points", m.inner_sheet_points},
+                    {"part_removed_points", m.part_removed_points},
+                    {"part_removed_fraction", m.part_removed_fraction},
+                    {"skin_continues_to_mm", m.skin_continues_to_mm},
+                    {"max_removed_fraction", job.safety.max_removed_fraction},
+                    {"refused", m.refused}};
+  }
   j["touch_up"] = {{"enabled", r.touch_up_enabled}, {"min_mm2", r.touch_up_min_mm2}, {"patches", r.touch_up.spots},
                    {"arcs", r.touch_up.arcs}, {"targets", r.touch_up.targets}, {"clean_length_mm", r.touch_up.clean_length_mm},
                    {"rounds", r.touch_up_coverage.size()}, {"coverage_after_rounds", r.touch_up_coverage}};

@@ -459,6 +459,24 @@ std::vector<std::size_t> add_escapes(RegionsResult& r, const RobotSetup& setup, 
       if (q && within_limits(model, *q) && std::abs((*q)[4]) >= min_j5) return true;
     return false;
   };
+  // The escape chain continued straight up the part's axis to params.lift_to_z (EscapeParams).
+  const auto lift = [&](std::vector<Target> out, double angle) {
+    if (!std::isfinite(params.lift_to_z) || out.empty()) return out;
+    const Target top = out.back();
+    const double rise = params.lift_to_z - top.position.z();
+    const int n = static_cast<int>(std::ceil(rise / params.step_mm));
+    out.back().fine = false;
+    for (int k = 1; k <= n; ++k) {
+      Target e = top;
+      const Eigen::Vector3d up(0, 0, rise * k / n);
+      e.position += up, e.focus += up;
+      e.fine = k == n;
+      if (!reachable(e, angle)) break;
+      out.push_back(e);
+    }
+    out.back().fine = true;
+    return out;
+  };
   // The points out from `t` along its tool axis, nearest first, of the longest length that works.
   const auto chain = [&](const Target& t, double angle, TargetKind kind) {
     std::vector<Target> out;
@@ -477,7 +495,7 @@ std::vector<std::size_t> add_escapes(RegionsResult& r, const RobotSetup& setup, 
         ok = reachable(e, angle);
         out.push_back(e);
       }
-      if (ok) return out;
+      if (ok) return lift(out, angle);
     }
     out.clear();
     return out;

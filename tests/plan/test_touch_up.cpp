@@ -154,10 +154,14 @@ TEST(TouchUp, RoundsCleanWhatTheFirstRoundLeftOnAOneSidedSquatDome) {
   sp.pose = "random";
   sp.seed = 3;
   const SynthResult scan = synth_radome(sp);
+  // A gate of 99.7 %: since the rim is found from the skin (issue 26), one round ends at 99.53 %
+  // (it was 99.35 %), three at 99.79 %; the default 99.5 % no longer tells them apart.
   JobConfig one;
+  one.safety.min_coverage = 0.997;
   one.plan.touch_up_rounds = 1;
   const JobResult r1 = run_pipeline(scan.cloud, one, "squat");
-  JobConfig job;  // the default: up to 3 rounds
+  JobConfig job = one;  // the default: up to 3 rounds
+  job.plan.touch_up_rounds = JobConfig{}.plan.touch_up_rounds;
   ASSERT_GE(job.plan.touch_up_rounds, 2);
   const JobResult r = run_pipeline(scan.cloud, job, "squat");
   ASSERT_EQ(r1.touch_up_coverage.size(), 1u);

@@ -85,6 +85,9 @@ struct SafetyConfig {
   double clearance_mm = 20;
   double max_calibration_rms_mm = 1;  ///< a calib.yaml recording a larger RMS is refused (check_calibration_limit)
   double min_coverage = 0.995;  ///< the coverage gate: a plan covering less of the measured surface is refused
+  /// Never a PASS for part of the part (issue 26): a plan whose outer-skin or base step removed more
+  /// than this share of the part (job/pipeline.hpp RemovalCheck) is refused; 1 accepts any.
+  double max_removed_fraction = 0.2;
   std::optional<std::array<double, 6>> workspace;  ///< [xmin, ymin, zmin, xmax, ymax, zmax], robot frame
 };
 

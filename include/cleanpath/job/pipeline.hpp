@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cleanpath/align/base.hpp"
 #include "cleanpath/align/frame.hpp"
 #include "cleanpath/align/outer_skin.hpp"
 #include "cleanpath/cloud/point_cloud.hpp"
@@ -41,6 +42,27 @@ std::string describe(const UnscannedSummary& u);
 /// announced in the notes, the console and the program headers (m², = 10 cm²).
 inline constexpr double kReportedUnscannedM2 = 0.001;
 
+/// Never a PASS for part of the part (issue 26): what the outer-skin and base steps removed, judged.
+/// The removed points are put back beside the part (final part frame) and the skin's walk
+/// (align/base.hpp) run on them all: where it goes on more than max(20 mm, 5 bins) below the rim the
+/// plan starts at, the removed points on that skin were the part (a base plane placed too high cut
+/// it). Points removed from inside the outer skin count too when no second sheet shows it was the
+/// inside of a shell. The share is of points, which after the voxel grid stand for about equal areas.
+struct RemovalCheck {
+  std::size_t part_points = 0;          ///< the part the plan is made for
+  std::size_t removed_points = 0;       ///< below the rim (the stand) or the outer-skin step's base plane
+  std::size_t inner_sheet_points = 0;   ///< the inner skin and rim face of a shell (a second sheet found)
+  std::size_t part_removed_points = 0;  ///< removed points that were the part
+  double part_removed_fraction = 0;     ///< of the part's points with them
+  double skin_continues_to_mm = 0;      ///< < 0: the skin goes on down to this height below the rim
+  bool refused = false;                 ///< part_removed_fraction > safety.max_removed_fraction
+  /// "removed: N of M points (X %, ~A m2) were part of the part ..." (area_per_point_mm2: the
+  /// model's area over the part's points).
+  std::string describe(double area_per_point_mm2, double max_fraction) const;
+};
+RemovalCheck check_removals(const PointCloud& part, const std::vector<Eigen::Vector3f>& removed,
+                            const OuterSkinResult& outer_skin, double max_fraction);
+
 struct JobResult {
   std::string scan_name;    ///< the scan file (or a description), for reports and program headers
   std::size_t scan_points = 0;
@@ -49,7 +71,11 @@ struct JobResult {
   /// what was removed (points inside the outer skin and below the base plane, area estimate) and
   /// the wall thickness. Default (points_in 0) when the step is off.
   OuterSkinResult outer_skin;
-  Frame frame;
+  Frame frame;              ///< its origin on the base rim (base)
+  /// The base rim (align/base.hpp): the rim height the frame moved to and what lay below it (the
+  /// stand: outliers under the rim, a fixture ring, a table), removed from pre.cloud and part.
+  BaseFit base;
+  RemovalCheck removal;     ///< whether the removals (outer skin, base) took part of the part
   PointCloud part;          ///< the filtered cloud in the part frame
   Slices slices;
   std::unique_ptr<NeighbourIndex> index;  ///< over `part`, shared by planning and verification

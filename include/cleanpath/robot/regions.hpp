@@ -21,6 +21,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <limits>
 #include <vector>
 
 #include "cleanpath/plan/plan.hpp"
@@ -114,10 +115,16 @@ CellMoves cell_moves(const RegionsResult& r, const RobotSetup& setup, double man
 /// outer points and the head goes in and out along its own beam axis. Each escape is the longest of
 /// escape_mm, 2/3 and 1/3 of it whose points all have an inverse-kinematics solution inside the
 /// limits (none: no escape there). reach is solved again.
+/// Lift (issue 26/27): with lift_to_z set, each escape goes on straight up the part's axis (the
+/// orientation kept, every step_mm, each point reachable or the lift ends at the last that is) to
+/// that height of the part frame (e.g. above the apex): the part narrows upwards, so a head outside
+/// it at the escape stays outside on the way up, and the joint move to home or to the next region
+/// starts above the part instead of beside its rim.
 struct EscapeParams {
   double escape_mm = 300;   ///< robot.escape_mm (0: none)
   double step_mm = 50;      ///< samples along the line (the joint-step check runs between them)
   double speed_mm_s = 250;  ///< plan.travel_speed_mm_s
+  double lift_to_z = std::numeric_limits<double>::quiet_NaN();  ///< part-frame height to lift to (NaN: no lift)
 };
 /// Returns the indices of the inserted targets in the new path, ascending.
 std::vector<std::size_t> add_escapes(RegionsResult& r, const RobotSetup& setup, const EscapeParams& params);
