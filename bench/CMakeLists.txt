@@ -15,3 +15,6 @@ target_link_libraries(true_coverage PRIVATE cleanpath cleanpath_warnings)
 # A measurement: the cell cycle with manual turns, an indexed and a coordinated turntable (issue 18).
 add_executable(cell_modes cell_modes.cpp)
 target_link_libraries(cell_modes PRIVATE cleanpath cleanpath_warnings)
+# A measurement: where the part ends (issue 26): outliers and a fixture under the rim, on the true surface.
+add_executable(rim rim.cpp)
+target_link_libraries(rim PRIVATE cleanpath cleanpath_warnings)

@@ -13,21 +13,12 @@
 #include <string>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "cleanpath/cloud/synth.hpp"
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/job/config.hpp"
 #include "cleanpath/job/pipeline.hpp"
 #include "cleanpath/robot/calibration.hpp"
-
-namespace {
-
-struct Case {
-  const char* name;
-  cleanpath::RadomeShapeKind kind;
-  double length, diameter;
-};
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace cleanpath;
@@ -45,7 +36,7 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
-    const std::vector<Case> cases = {
+    const std::vector<bench::Shape> cases = {
         {"ogive 1200x900 (demo)", RadomeShapeKind::tangent_ogive, 1200, 900},
         {"dome 500x900", RadomeShapeKind::ellipsoid, 500, 900},
         {"paraboloid 1100x800", RadomeShapeKind::paraboloid, 1100, 800},
@@ -57,15 +48,8 @@ int main(int argc, char** argv) {
     fmt::print("| radome | cell | regions | reachable % | home moves | robot cycle s | between regions s | home moves s | "
                "cell cycle min | cell m2/h | gate |\n");
     fmt::print("|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for (const Case& c : cases) {
-      SynthParams sp;
-      sp.shape.kind = c.kind;
-      sp.shape.length_mm = c.length;
-      sp.shape.diameter_mm = c.diameter;
-      sp.points = points;
-      sp.noise_mm = 0.3;
-      sp.pose = "random";
-      sp.seed = 7;
+    for (const bench::Shape& c : cases) {
+      const SynthParams sp = bench::scan_of(c, points, 0.3, 7);
       const SynthResult scan = synth_radome(sp);
       for (const char* mode : {"manual", "indexed", "coordinated"}) {
         JobConfig job = base;

@@ -15,21 +15,12 @@
 #include <string>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "cleanpath/cloud/synth.hpp"
 #include "cleanpath/core/error.hpp"
 #include "cleanpath/job/config.hpp"
 #include "cleanpath/job/pipeline.hpp"
 #include "../tests/support/true_surface.hpp"
-
-namespace {
-
-struct Case {
-  const char* name;
-  cleanpath::RadomeShapeKind kind;
-  double length, diameter;
-};
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace cleanpath;
@@ -46,28 +37,14 @@ int main(int argc, char** argv) {
         return 2;
       }
     }
-    const std::vector<Case> cases = {
-        {"dome 500x900 (L/D 0.56)", RadomeShapeKind::ellipsoid, 500, 900},
-        {"ogive 1500x1000 (1.5)", RadomeShapeKind::tangent_ogive, 1500, 1000},
-        {"paraboloid 1100x800 (1.4)", RadomeShapeKind::paraboloid, 1100, 800},
-        {"cone 900x700 (1.3)", RadomeShapeKind::blunted_cone, 900, 700},
-        {"von Karman 1600x900 (1.8)", RadomeShapeKind::von_karman, 1600, 900},
-        {"ogive 2000x800 (2.5)", RadomeShapeKind::tangent_ogive, 2000, 800},
-    };
+    const std::vector<bench::Shape> cases = bench::true_coverage_shapes();
     fmt::print("| radome | noise mm | layers | true coverage % | apex % | overlap % | out of focus % | reported % | "
                "laser-on m2/h | cell m2/h | cycle s | gate | plan s |\n");
     fmt::print("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     double worst = 1, worst_apex = 1, worst_rate = 1e9, worst_overlap = 0;
     for (const double noise : quick ? std::vector<double>{0.5} : std::vector<double>{0.3, 0.5}) {
-      for (const Case& c : cases) {
-        SynthParams sp;
-        sp.shape.kind = c.kind;
-        sp.shape.length_mm = c.length;
-        sp.shape.diameter_mm = c.diameter;
-        sp.points = points;
-        sp.noise_mm = noise;
-        sp.pose = "random";
-        sp.seed = 7;
+      for (const bench::Shape& c : cases) {
+        const SynthParams sp = bench::scan_of(c, points, noise, 7);
         const SynthResult scan = synth_radome(sp);
         const auto t0 = std::chrono::steady_clock::now();
         const JobResult r = run_pipeline(scan.cloud, job, c.name);

@@ -2,10 +2,12 @@
 #include "cleanpath/align/base.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -37,20 +39,44 @@ int sector_of(double a) {
   return std::clamp(static_cast<int>((a + kPi) / (2 * kPi) * kSectors), 0, kSectors - 1);
 }
 
-/// One height bin of the walk.
+/// One height bin of the walk. Radii are judged per azimuth sector: an axis a few mm off (the
+/// outer-skin step's first axis, fitted with a table in the scan) moves each sector's radius by up
+/// to that much, which would hide a fixture ring's step in a whole-bin spread.
 struct Bin {
-  std::vector<double> r;
+  std::vector<std::pair<int, double>> pts;  // (sector, radius)
   unsigned long long sectors = 0;
-  double median = 0, spread = 0;
+  double median = 0, spread = 0;            // median of the sector medians; median within-sector IQR
+  std::array<double, kSectors> sector_median{};
+  std::size_t count() const { return pts.size(); }
   int occupancy() const { return __builtin_popcountll(sectors); }
+  /// outer: each sector's outermost radius stands for it (two sheets a wall apart: the outer skin)
+  /// and the spread is the whole bin's interquartile range (the wall between the sheets).
+  void summarise(bool outer) {
+    std::array<std::vector<double>, kSectors> by;
+    for (const auto& [sct, rr] : pts) by[static_cast<std::size_t>(sct)].push_back(rr);
+    std::vector<double> meds, iqrs, all;
+    for (int k = 0; k < kSectors; ++k) {
+      auto& v = by[static_cast<std::size_t>(k)];
+      sector_median[static_cast<std::size_t>(k)] = std::numeric_limits<double>::quiet_NaN();
+      if (v.empty()) continue;
+      all.insert(all.end(), v.begin(), v.end());
+      sector_median[static_cast<std::size_t>(k)] = outer ? *std::max_element(v.begin(), v.end()) : quantile(v, 0.5);
+      meds.push_back(sector_median[static_cast<std::size_t>(k)]);
+      if (v.size() >= 3) iqrs.push_back(quantile(v, 0.75) - quantile(v, 0.25));
+    }
+    median = quantile(meds, 0.5);
+    spread = iqrs.empty() || outer ? quantile(all, 0.75) - quantile(all, 0.25) : quantile(iqrs, 0.5);
+  }
 };
 
-/// What the walk kept: bin index, centre height, median radius, spread, count, occupancy.
+/// What the walk kept: bin index, centre height, median radius, spread, count, occupancy, and
+/// each sector's median radius.
 struct Kept {
   int bin;
   double z, median, spread;
   std::size_t count;
   int occupancy;
+  std::array<double, kSectors> sector_median;
 };
 
 /// The line through the last kept bins' (z, median radius), evaluated at z.
@@ -107,14 +133,12 @@ BaseFit fit_base(const std::vector<double>& z, const std::vector<double>& r, con
     if (z[i] > z_lo + nb * b) continue;
     const int k = std::clamp(static_cast<int>((z[i] - z_lo) / b), 0, nb - 1);
     Bin& bin = bins[static_cast<std::size_t>(k)];
-    bin.r.push_back(r[i]);
-    bin.sectors |= 1ULL << sector_of(phi[i]);
+    const int sct = sector_of(phi[i]);
+    bin.pts.emplace_back(sct, r[i]);
+    bin.sectors |= 1ULL << sct;
   }
   for (Bin& bin : bins)
-    if (!bin.r.empty()) {
-      bin.median = quantile(bin.r, 0.5);
-      bin.spread = quantile(bin.r, 0.75) - quantile(bin.r, 0.25);  // robust to a quarter of strays
-    }
+    if (!bin.pts.empty()) bin.summarise(params.outer_envelope);
 
   // The walk down from the median height (see the header).
   std::vector<Kept> kept;
@@ -131,29 +155,29 @@ BaseFit fit_base(const std::vector<double>& z, const std::vector<double>& r, con
     const Bin& bin = bins[static_cast<std::size_t>(k)];
     const double zc = z_lo + (k + 0.5) * b;
     if (kept.empty()) {
-      if (bin.r.size() >= 10) kept.push_back({k, zc, bin.median, bin.spread, bin.r.size(), bin.occupancy()});
+      if (bin.count() >= 10) kept.push_back({k, zc, bin.median, bin.spread, bin.count(), bin.occupancy(), bin.sector_median});
       continue;
     }
     const double ref_count = median_of([](const Kept& q) { return static_cast<double>(q.count); });
     const double ref_occ = median_of([](const Kept& q) { return static_cast<double>(q.occupancy); });
     const double ref_spread = median_of([](const Kept& q) { return q.spread; });
-    noise = ref_spread / 1.349;  // the interquartile range of a normal distribution: 1.349 sigma
+    noise = ref_spread / 1.349;  // the interquartile range of a normal distribution: 1.349 sigma (within a sector)
     const double pred = predict_radius(kept, zc);
     const double tol = std::max({2.0, 0.01 * pred, 4 * noise});
     std::string why;
-    if (static_cast<double>(bin.r.size()) < kMinCount * ref_count || bin.occupancy() < kMinOccupancy * ref_occ)
+    if (static_cast<double>(bin.count()) < kMinCount * ref_count || bin.occupancy() < kMinOccupancy * ref_occ)
       why = "the skin ends";
-    else if (bin.spread > kSpreadFactor * ref_spread + kSpreadSlackMm)
+    else if (bin.spread > std::max(kSpreadFactor * ref_spread + kSpreadSlackMm, params.min_face_spread_mm))
       why = "a horizontal face (a table, a plate?)";
     else if (std::abs(bin.median - pred) > tol)
       why = bin.median > pred ? "a step out to a wider surface (a fixture ring?)" : "a step in to a narrower surface (a post?)";
     if (why.empty()) {
-      kept.push_back({k, zc, bin.median, bin.spread, bin.r.size(), bin.occupancy()});
+      kept.push_back({k, zc, bin.median, bin.spread, bin.count(), bin.occupancy(), bin.sector_median});
       failed = 0;
       continue;
     }
     log::debug("base: bin {} (z {:.2f}) stops the skin: {} (count {} / {:.0f}, sectors {} / {:.0f}, median {:.2f} / {:.2f} "
-               "+- {:.2f}, spread {:.2f} / {:.2f})", k, zc, why, bin.r.size(), ref_count, bin.occupancy(), ref_occ,
+               "+- {:.2f}, spread {:.2f} / {:.2f})", k, zc, why, bin.count(), ref_count, bin.occupancy(), ref_occ,
                bin.median, pred, tol, bin.spread, ref_spread);
     if (failed == 0) fit.stop = why;
     if (++failed >= kStopRun) break;
@@ -170,10 +194,23 @@ BaseFit fit_base(const std::vector<double>& z, const std::vector<double>& r, con
   const Kept& last = kept.back();
   const double z_bottom = z_lo + last.bin * b;
   const double tol = std::max({2.0, 0.01 * last.median, 4 * noise});
+  // Each sector's offset from the bins' median radius over the last kept bins (an axis slightly off).
+  std::array<double, kSectors> offset{};
+  for (int sct = 0; sct < kSectors; ++sct) {
+    std::vector<double> d;
+    for (std::size_t k = kept.size() - std::min<std::size_t>(kept.size(), kHistory); k < kept.size(); ++k) {
+      const double m = kept[k].sector_median[static_cast<std::size_t>(sct)];
+      if (std::isfinite(m)) d.push_back(m - kept[k].median);
+    }
+    offset[static_cast<std::size_t>(sct)] = quantile(d, 0.5);
+  }
+  const auto wall_radius = [&](double zq, double ph) {
+    return predict_radius(kept, zq) + offset[static_cast<std::size_t>(sector_of(ph))];
+  };
   std::vector<std::vector<double>> wall(kSectors);
   for (std::size_t i = 0; i < n; ++i) {
     if (z[i] > z_bottom + 2 * b) continue;
-    if (std::abs(r[i] - predict_radius(kept, std::max(z[i], z_bottom))) > tol) continue;
+    if (std::abs(r[i] - wall_radius(std::max(z[i], z_bottom), phi[i])) > tol) continue;
     wall[static_cast<std::size_t>(sector_of(phi[i]))].push_back(z[i]);
   }
   std::vector<double> sector_min(kSectors, std::numeric_limits<double>::infinity());
@@ -222,10 +259,19 @@ BaseFit fit_base(const std::vector<double>& z, const std::vector<double>& r, con
   fit.below_mm = params.below_mm > 0 ? params.below_mm : std::max(0.5 * b, 1.0 + 3 * noise);
   const double cut = fit.rim_z - fit.below_mm, band_top = std::max(fit.rim_z, z_bottom) + 2 * b;
   fit.band_top_z = band_top;
+  // Beside the part: farther out than the 45 deg cone up from the rim (z - r below the rim's), where
+  // the surface model's meridian graph (t = (z - r) / sqrt 2 growing from the rim) has no part and
+  // where outliers would be the lowest knots of its profile (5 % box outliers beside a dome lifted
+  // its model's base 8 mm off the rim: the bottom band 60 % covered on the true surface).
+  const double t_rim = fit.rim_z - fit.rim_radius_mm - fit.below_mm - tol;
+  // Off the wall in the rim band: by more than its noise (a fixture's top face a few mm out, kept,
+  // bent the model's normal at the rim as the outliers did: the bottom band 97.6 % covered).
+  const double tol_band = std::max(1.0, 4 * noise);
   for (std::size_t i = 0; i < n; ++i) {
     const bool below = z[i] < cut;
-    const bool off_wall = !below && z[i] < band_top && std::abs(r[i] - predict_radius(kept, std::max(z[i], fit.rim_z))) > tol;
-    if (!below && !off_wall) continue;
+    const bool off_wall = !below && z[i] < band_top && std::abs(r[i] - wall_radius(std::max(z[i], fit.rim_z), phi[i])) > tol_band;
+    const bool beside = z[i] - r[i] < t_rim;
+    if (!below && !off_wall && !beside) continue;
     fit.keep[i] = 0;
     ++fit.removed;
     fit.removed_depth_mm = std::max(fit.removed_depth_mm, fit.rim_z - z[i]);

@@ -72,6 +72,53 @@ double find_base(const std::vector<double>& z, const std::vector<double>& r, con
   return std::numeric_limits<double>::quiet_NaN();
 }
 
+/// A table the part stands on, for the first axis only (issue 26): the largest plane of the points
+/// (RANSAC, 1024 deterministic trials over a strided subset, inliers within 2 mm) when it holds at
+/// least 8 % of them and the rest lies on one side of it (at most 2 % beyond it). A table as large
+/// as the part pulls the first revolution fit off the axis (a von Karman on a 60 mm ring and a table
+/// 1.6 R across fitted an axis 40 deg off). Returns the points without the plane and what lies
+/// beyond it, or the points unchanged.
+PointCloud without_table(const PointCloud& few) {
+  const std::size_t n = few.size();
+  if (n < 100) return few;
+  constexpr double kTol = 2.0;
+  std::uint64_t state = 0x9e3779b97f4a7c15ULL;
+  auto next = [&]() {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<std::size_t>((state >> 33) % n);
+  };
+  Eigen::Vector3d best_n = Eigen::Vector3d::UnitZ();
+  double best_d = 0;
+  std::size_t best = 0;
+  for (int trial = 0; trial < 1024; ++trial) {
+    const Eigen::Vector3d a = few.positions[next()].cast<double>(), b = few.positions[next()].cast<double>(),
+                          c = few.positions[next()].cast<double>();
+    Eigen::Vector3d nn = (b - a).cross(c - a);
+    if (nn.norm() < 1e-6) continue;
+    nn.normalize();
+    const double d = nn.dot(a);
+    std::size_t in = 0;
+    for (std::size_t i = 0; i < n; i += 4) in += std::abs(nn.dot(few.positions[i].cast<double>()) - d) <= kTol;
+    if (in > best) best = in, best_n = nn, best_d = d;
+  }
+  std::size_t in = 0, pos = 0, neg = 0;
+  for (const Eigen::Vector3f& p : few.positions) {
+    const double e = best_n.dot(p.cast<double>()) - best_d;
+    if (std::abs(e) <= kTol) ++in;
+    else (e > 0 ? pos : neg)++;
+  }
+  log::debug("outer skin: the largest plane holds {} of {} points, {} / {} on its sides", in, n, pos, neg);
+  if (static_cast<double>(in) < 0.08 * static_cast<double>(n)) return few;
+  const double side = pos >= neg ? 1.0 : -1.0;
+  if (static_cast<double>(std::min(pos, neg)) > 0.02 * static_cast<double>(n)) return few;
+  PointCloud out;
+  for (const Eigen::Vector3f& p : few.positions)
+    if (side * (best_n.dot(p.cast<double>()) - best_d) > kTol) out.positions.push_back(p);
+  log::debug("outer skin: a plane of {} of {} points with the rest on one side (a table?) left out of the first axis",
+             in, n);
+  return out;
+}
+
 }  // namespace
 
 OuterSkinMode parse_outer_skin_mode(const std::string& name) {
@@ -133,7 +180,7 @@ OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParam
   for (std::size_t i = 0; i < cloud.size(); i += stride) few.positions.push_back(cloud.positions[i]);
   Frame frame;
   try {
-    frame = align(few, ap);
+    frame = align(without_table(few), ap);
   } catch (const Error& e) {
     if (params.mode == OuterSkinMode::on) throw;
     log::debug("outer skin: no first axis ({}); the cloud passes unchanged", e.message());
@@ -155,7 +202,10 @@ OuterSkinResult extract_outer_skin(const PointCloud& cloud, const OuterSkinParam
     }
     // The rim where the skin ends, walking down from the middle (align/base.hpp): a fixture ring
     // under the rim looks like the wall to the run of wall-like bins (which then stops at its foot).
-    const BaseFit rim = fit_base(z, r, phi);
+    BaseParams bp;
+    bp.outer_envelope = true;
+    bp.min_face_spread_mm = params.max_wall_mm + 5;
+    const BaseFit rim = fit_base(z, r, phi, bp);
     return rim.found ? rim.rim_z : find_base(z, r, phi, params.max_wall_mm + 5);
   };
   double zb = meridian(frame);

@@ -26,8 +26,10 @@
 // sector heights (z = a + b cos phi + c sin phi) and reported.
 //
 // Everything more than `below_mm` (default: 1 mm + 3 noise sigma, at least half a bin) below the
-// rim is not the part: outliers under the rim, a fixture ring, a post, a table. It is removed,
-// counted and reported (the stand). Limits: the base must be a rim across the axis (a planar or
+// rim is not the part: outliers under the rim, a fixture ring, a post, a table; and so is what lies
+// off the wall in the rim band (by more than max(1 mm, 4 noise sigma)), or beside the part beyond the 45 deg cone up from the rim (r - z
+// more than the rim's radius, where the surface model's meridian graph has no part and outliers
+// would be the lowest knots of its profile). It is removed, counted and reported (the stand). Limits: the base must be a rim across the axis (a planar or
 // near-planar cut; a part cut away at a slant loses the part below the rim's lowest sector
 // envelope only by the tilt); a skin hole across all azimuths (a band the scanner did not see)
 // ends the walk there: the part below it is then taken for a stand and its removal is reported
@@ -46,6 +48,11 @@ namespace cleanpath {
 
 struct BaseParams {
   double below_mm = 0;  ///< points more than this below the rim are not the part (0: automatic, see file comment)
+  /// Two sheets (the outer-skin step, before it separates them): each sector's outermost radius is
+  /// its wall radius and the spread the whole bin's, and a bin is a face only when its radii spread
+  /// wider than min_face_spread_mm too (the wall between the sheets).
+  bool outer_envelope = false;
+  double min_face_spread_mm = 0;
 };
 
 struct BaseFit {

@@ -5,12 +5,16 @@
 //
 // It lives in align/ because it needs an axis: a first surface-of-revolution fit (align() with a
 // relaxed revolution limit, so that two sheets a wall apart still fit, on <= 12 k strided points).
+// A table the part stands on (the largest plane, holding >= 8 % of the points with the rest on one
+// side) is left out of that first fit only (a table as large as the part pulled it 40 deg off).
 // The base plane is found from the heights, not from the fit's lowest points (which a stand would
-// be): the lower edge of the lowest 20 mm run of 2 mm height bins that look like the wall (points
-// in >= 80 % of the azimuth sectors the best bin fills, radii spread 10-90 % < max_wall_mm + 5 mm;
-// a stand's plate, a table or a turntable spread wider, legs fill few sectors). Points more than
+// be): where the skin ends walking down the wall from mid-height (align/base.hpp, each sector's
+// outermost radius standing for it, so that two sheets are one wall; a fixture ring's step out, a
+// table's face or the end of the points stops it), or, when that walk finds nothing, the lower edge
+// of the lowest 20 mm run of 2 mm height bins that look like the wall (points in >= 80 % of the
+// azimuth sectors the best bin fills, radii spread 10-90 % < max_wall_mm + 5 mm). Points more than
 // 3 mm below it (with a second sheet: below the cut) are a stand, a table, a turntable: when they
-// are >= 1 % of the points (and < half) they are removed, in auto even for a single sheet, and the
+// are >= 1 % of the points (and < half; more is never removed so, the plane would cut the part) they are removed, in auto even for a single sheet, and the
 // first axis is fitted again without them. Then, in that frame, the meridian half plane of each azimuth sector seen in polar coordinates (rho, theta)
 // from the axis point on the base plane: a convex radome profile is star-shaped from there, so
 // along every ray the outer skin is the farthest sheet. Per (theta, azimuth) cell (theta bins of
