@@ -413,6 +413,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   // the coverage is dropped and ends the pass.
   r.touch_up_enabled = job.plan.touch_up;
   r.touch_up_min_mm2 = job.plan.touch_up_min_mm2;
+  TouchUpResult skipped;
   for (int round = 0; job.plan.touch_up && round < job.plan.touch_up_rounds; ++round) {
     std::vector<TouchUpSpot> spots;
     for (const UncoveredPatch& u : r.uncovered) {
@@ -426,6 +427,7 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     const std::vector<AzimuthRange> ranges = r.robot ? r.robot->ranges : std::vector<AzimuthRange>{};
     Plan plan = r.plan;
     const TouchUpResult tu = add_touch_up(plan, spots, plan_params, meridian, segp, ranges);
+    skipped = tu;  // the last round's bound (TouchUpResult::skipped_spots)
     std::optional<RegionsResult> robot = r.robot;
     if (robot) {
       robot->plan = plan;
@@ -445,6 +447,16 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
         "touch-up round {}: {} patch{} of >= {:.0f} mm2 cleaned by {} arc{} ({:.2f} m laser-on): coverage {:.2f} -> {:.2f} %",
         round + 1, tu.spots, tu.spots == 1 ? "" : "es", job.plan.touch_up_min_mm2, tu.arcs, tu.arcs == 1 ? "" : "s",
         tu.clean_length_mm / 1000, 100 * before, 100 * r.coverage.coverage_fraction));
+  }
+  if (skipped.skipped_spots > 0) {
+    r.touch_up.skipped_spots = skipped.skipped_spots;
+    r.touch_up.skipped_area_mm2 = skipped.skipped_area_mm2;
+    r.touch_up.skipped_length_mm = skipped.skipped_length_mm;
+    r.plan.notes.push_back(fmt::format(
+        "touch-up: {} patch{} ({:.1f} cm2) not touched up: their arcs would run {:.1f} m laser-on, over {:.0f} x their area "
+        "over the {:.0f} mm line (a flat top or a cap the rings cannot reach in focus?); left to the coverage gate",
+        skipped.skipped_spots, skipped.skipped_spots == 1 ? "" : "es", skipped.skipped_area_mm2 / 100,
+        skipped.skipped_length_mm / 1000, kTouchUpLengthFactor, segp.h_mm));
   }
   // Escape moves (robot/regions.hpp): the cell's joint moves start and end well clear of the part.
   // The inserted targets are laser-off approach/retract points: the coverage does not change, the

@@ -259,7 +259,9 @@ json plan_to_json(const JobResult& r, const JobConfig& job, const PlanJsonOption
   }
   j["touch_up"] = {{"enabled", r.touch_up_enabled}, {"min_mm2", r.touch_up_min_mm2}, {"patches", r.touch_up.spots},
                    {"arcs", r.touch_up.arcs}, {"targets", r.touch_up.targets}, {"clean_length_mm", r.touch_up.clean_length_mm},
-                   {"rounds", r.touch_up_coverage.size()}, {"coverage_after_rounds", r.touch_up_coverage}};
+                   {"rounds", r.touch_up_coverage.size()}, {"coverage_after_rounds", r.touch_up_coverage},
+                   {"skipped_patches", r.touch_up.skipped_spots}, {"skipped_area_mm2", r.touch_up.skipped_area_mm2},
+                   {"skipped_length_mm", r.touch_up.skipped_length_mm}};
   if (r.robot) {
     const TurntableSetup& t = r.robot_setup.turntable;
     const auto& h = r.robot_setup.home_deg;

@@ -96,9 +96,25 @@ TouchUpResult add_touch_up(Plan& plan, const std::vector<TouchUpSpot>& spots, co
       const double pitch = std::max(2 * std::min(up, down) - sp.seam_mm, 5.0);
       n = std::max(1, static_cast<int>(std::ceil((s_hi - s_lo) / pitch)));
     }
-    bool any = false;
+    // The spot's rings (heights clamped below the smallest ring: one arc per distinct height), and
+    // the bound on their length (TouchUpResult::skipped_spots).
+    std::vector<double> heights;
+    double length = 0;
     for (int k = 0; k < n; ++k) {
       const double s = std::clamp(n == 1 ? mid : s_lo + (k + 0.5) * (s_hi - s_lo) / n, 0.0, std::min(s_cap, S));
+      if (!heights.empty() && std::abs(s - heights.back()) < 1e-6) continue;
+      heights.push_back(s);
+      const double r = std::max(radius_at_arc(meridian, s), kMinRingRadiusMm);
+      length += std::min(kTwoPi, spot.azimuth_end - spot.azimuth_begin + 2 * margin_mm / r) * r;
+    }
+    if (length > kTouchUpLengthFactor * spot.area_mm2 / std::max(sp.h_mm, 1.0) + kTouchUpLengthSlackMm) {
+      ++res.skipped_spots;
+      res.skipped_area_mm2 += spot.area_mm2;
+      res.skipped_length_mm += length;
+      continue;
+    }
+    bool any = false;
+    for (const double s : heights) {
       const double r = std::max(radius_at_arc(meridian, s), kMinRingRadiusMm);
       double a0 = spot.azimuth_begin - margin_mm / r, a1 = spot.azimuth_end + margin_mm / r;
       if (a1 - a0 >= kTwoPi) a1 = a0 + kTwoPi;

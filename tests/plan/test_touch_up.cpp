@@ -228,3 +228,30 @@ TEST(TouchUp, ArcsAreCutAtRegionBordersAndStayInTheirRegion) {
 
 }  // namespace
 }  // namespace cleanpath
+
+namespace cleanpath {
+namespace {
+
+// Bounded work (issue 26): a spot the rings can only reach all round (a band of 100 mm2 over the
+// whole azimuth, as a flat top's patch reads) would ask a whole turn, 2.8 m of laser-on for 1 cm2:
+// more than 4 x its area over the line (+ 0.5 m). It is not touched up, and says so; a small spot
+// beside it still is. (The flat top that asked 67 such turns a round grew to 9.28 M targets.)
+TEST(TouchUp, ASpotThatWouldAskWholeTurnsIsNotTouchedUp) {
+  const Fixture& f = fixture();
+  PlanParams pp = effective_plan_params(f.job);
+  pp.model = f.r.model.get();
+  Plan plan = f.r.plan;
+  const Profile meridian = model_profile(*f.r.model);
+  const SegmentParams sp = segment_params(f.job);
+  const TouchUpSpot thin{0.0, 2 * kPi, 300.0, 301.0, 100.0};         // all round, 1 mm tall
+  const TouchUpSpot small{0.2, 0.3, 500.0, 520.0, 400.0};           // 0.1 rad x 20 mm
+  const TouchUpResult tu = add_touch_up(plan, {thin, small}, pp, meridian, sp, {});
+  EXPECT_EQ(tu.skipped_spots, 1u);
+  EXPECT_DOUBLE_EQ(tu.skipped_area_mm2, 100.0);
+  EXPECT_GT(tu.skipped_length_mm, 2500.0);
+  EXPECT_EQ(tu.spots, 1u);
+  EXPECT_LT(tu.clean_length_mm, kTouchUpLengthFactor * 400.0 / sp.h_mm + kTouchUpLengthSlackMm);
+}
+
+}  // namespace
+}  // namespace cleanpath
