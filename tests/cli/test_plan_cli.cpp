@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include "../support/test_support.hpp"
 
@@ -322,5 +323,36 @@ TEST(PlanOutputs, ForcedViolationsAreNamedAsTheProgramNamesTheirTargets) {
   EXPECT_NE(r.err.find("target " + first_name + " workspace"), std::string::npos) << r.err;
 }
 
+}  // namespace
+}  // namespace cleanpath
+
+namespace cleanpath {
+namespace {
+// A shop scan: the radome on a mounting ring on a table (synth --fixture), with outliers. `plan`
+// removes the fixture below the rim, plans the part alone, passes, and says what it removed: the
+// console line, a note, plan.json `base` and `stand` (issue 26).
+TEST(FixtureCli, AScanOnAFixturePlansThePartAndReportsTheStand) {
+  test::TempDir dir;
+  const std::string scan = (dir / "scan.ply").string();
+  ASSERT_EQ(test::run_cli({"-q", "synth", "radome", "-o", scan, "--points", "60000", "--noise", "0.3", "--outliers", "0.01",
+                           "--fixture", "60", "--pose", "random", "--seed", "3"})
+                .exit_code,
+            0);
+  const auto r = test::run_cli({"plan", scan, "-o", (dir / "out").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("base: the rim"), std::string::npos) << r.err;
+  std::ifstream in(dir / "out" / "plan.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_TRUE(j["base"]["found"].get<bool>());
+  EXPECT_GT(j["stand"]["removed_points"].get<std::size_t>() + j["stand"]["outer_skin_below_points"].get<std::size_t>(), 5000u);
+  EXPECT_FALSE(j["removed"]["refused"].get<bool>());
+  bool noted = false;
+  for (const auto& n : j["notes"]) noted = noted || n.get<std::string>().rfind("base: ", 0) == 0;
+  EXPECT_TRUE(noted);
+  // A bad fixture height is one error line, exit 2.
+  const auto bad = test::run_cli({"synth", "radome", "-o", (dir / "b.ply").string(), "--fixture", "-5"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--fixture"), std::string::npos) << bad.err;
+}
 }  // namespace
 }  // namespace cleanpath
