@@ -415,6 +415,24 @@ SynthResult synth_radome(const SynthParams& params) {
       if (params.noise_mm > 0) smp.p += params.noise_mm * rng.gauss(fixture, k, 3) * smp.n;
       stand_pts[first + k] = smp;
     });
+    // With stations, only what one of them sees (incidence <= 80 deg; the part's shadow is not
+    // cast): a one-sided scan sees one side of the ring and of the table too.
+    if (!truth.stations.empty()) {
+      std::size_t o = first;
+      for (std::size_t k = first; k < stand_pts.size(); ++k) {
+        const SurfaceSample& smp = stand_pts[k];
+        bool seen = false;
+        for (const auto& st : truth.stations) {
+          const Eigen::Vector3d v = st - smp.p;
+          if (smp.n.dot(v) >= cos_max_inc * v.norm()) {
+            seen = true;
+            break;
+          }
+        }
+        if (seen) stand_pts[o++] = smp;
+      }
+      stand_pts.resize(o);
+    }
   }
 
   // Assemble in the file frame: surface points (in sample order), outliers, stand.

@@ -698,3 +698,46 @@ TEST(SynthHollow, DeterministicAndFlippedApexDown) {
   p.inner_wall_mm = 200;  // a quarter of the radius 540 mm is 135
   EXPECT_THROW(synth_radome(p), Error);
 }
+
+namespace cleanpath {
+namespace {
+// The fixture (issue 26): a ring 1.04 R on a table 1.6 R across, at the part's density, label 2, on
+// the analytic geometry; with one station only what it sees (its side of the ring and table).
+TEST(SynthFixture, RingAndTableAtThePartsDensitySeenFromTheStations) {
+  SynthParams sp;
+  sp.points = 40000;
+  sp.fixture_mm = 60;
+  const SynthResult all = synth_radome(sp);
+  const double R = 0.5 * sp.shape.diameter_mm;
+  std::size_t fixture = 0;
+  for (std::size_t i = 0; i < all.cloud.size(); ++i) {
+    if (all.label[i] != 2) continue;
+    ++fixture;
+    const Eigen::Vector3f p = all.cloud.positions[i];
+    const double r = std::hypot(p.x(), p.y());
+    const bool wall = std::abs(r - 1.04 * R) < 1e-3 && p.z() <= 0 && p.z() >= -60;
+    const bool top = std::abs(p.z()) < 1e-4 && r >= R - 1e-3 && r <= 1.04 * R + 1e-3;
+    const bool table = std::abs(p.z() + 60) < 1e-4 && r >= 1.04 * R - 1e-3 && r <= 1.6 * R + 1e-3;
+    EXPECT_TRUE(wall || top || table) << p.transpose();
+  }
+  EXPECT_EQ(fixture, all.truth.stand_points);
+  // The part's density: the fixture's area over the lateral area, times the points.
+  const double a_fix = 2 * std::numbers::pi * 1.04 * R * 60 + std::numbers::pi * (1.6 * 1.6 - R * R / (R * R)) * R * R;
+  const double expected = static_cast<double>(sp.points) * a_fix / sp.shape.area_mm2();
+  EXPECT_NEAR(static_cast<double>(fixture), expected, 0.02 * expected);
+  // One station (at +x, in the shape frame with the identity pose): the ring's far side is unseen
+  // (the table is seen nearly all round: the part's shadow is not cast, synth.hpp).
+  sp.views = 1;
+  const SynthResult one = synth_radome(sp);
+  EXPECT_LT(one.truth.stand_points, fixture);
+  std::size_t wall = 0;
+  for (std::size_t i = 0; i < one.cloud.size(); ++i) {
+    const Eigen::Vector3f p = one.cloud.positions[i];
+    if (one.label[i] != 2 || std::abs(std::hypot(p.x(), p.y()) - 1.04 * R) > 1e-3) continue;
+    ++wall;
+    EXPECT_GT(p.x(), 0.0f) << p.transpose();  // facing the station
+  }
+  EXPECT_GT(wall, 100u);
+}
+}  // namespace
+}  // namespace cleanpath

@@ -81,7 +81,8 @@ struct SynthParams {
   /// > 0: the part stands on a mounting ring this tall (mm) on a table, as radomes are scanned in a
   /// shop (issue 26): the ring's outer wall (radius 1.04 R, z in [-fixture_mm, 0]), its top face
   /// beside the rim (R .. 1.04 R at z = 0) and the table (z = -fixture_mm, 1.04 R .. 1.6 R), all at
-  /// the part's point density per mm², not occluded, label 2 (stand).
+  /// the part's point density per mm², label 2 (stand); with stations, only what one of them sees
+  /// (incidence <= 80 deg, the part's shadow not cast).
   double fixture_mm = 0.0;
   std::string pose = "identity";    ///< identity | random | "rx,ry,rz,tx,ty,tz" (deg, mm)
   std::uint64_t seed = 1;
