@@ -93,6 +93,134 @@ double predict_radius(const std::vector<Kept>& kept, double z) {
   return (sr - slope * sz) / md + slope * z;
 }
 
+/// The height bins of the walk over the first nw points, from z_lo, b mm each.
+std::vector<Bin> height_bins(const std::vector<double>& z, const std::vector<double>& r, const std::vector<double>& phi,
+                             std::size_t nw, double z_lo, double b, int nb, bool outer) {
+  std::vector<Bin> bins(static_cast<std::size_t>(nb));
+  for (std::size_t i = 0; i < nw; ++i) {
+    if (z[i] > z_lo + nb * b) continue;
+    const int k = std::clamp(static_cast<int>((z[i] - z_lo) / b), 0, nb - 1);
+    Bin& bin = bins[static_cast<std::size_t>(k)];
+    const int sct = sector_of(phi[i]);
+    bin.pts.emplace_back(sct, r[i]);
+    bin.sectors |= 1ULL << sct;
+  }
+  for (Bin& bin : bins)
+    if (!bin.pts.empty()) bin.summarise(outer);
+  return bins;
+}
+
+/// The walk down from the top bin (the median height) while each bin continues the skin (base.hpp).
+struct Walk {
+  std::vector<Kept> kept;
+  double noise = 0;  ///< the wall's radial noise sigma, from the within-sector spread of the last kept bins
+  std::string stop = "the lowest point";
+};
+Walk walk_down(const std::vector<Bin>& bins, double z_lo, double b, double min_face_spread_mm) {
+  Walk w;
+  std::vector<Kept>& kept = w.kept;
+  int failed = 0;
+  auto median_of = [&](auto field) {
+    std::vector<double> v;
+    for (std::size_t k = kept.size() - std::min<std::size_t>(kept.size(), kHistory); k < kept.size(); ++k)
+      v.push_back(field(kept[k]));
+    return quantile(v, 0.5);
+  };
+  const int nb = static_cast<int>(bins.size());
+  for (int k = nb - 1; k >= 0; --k) {
+    const Bin& bin = bins[static_cast<std::size_t>(k)];
+    const double zc = z_lo + (k + 0.5) * b;
+    if (kept.empty()) {
+      if (bin.count() >= 10) kept.push_back({k, zc, bin.median, bin.spread, bin.count(), bin.occupancy(), bin.sector_median});
+      continue;
+    }
+    const double ref_count = median_of([](const Kept& q) { return static_cast<double>(q.count); });
+    const double ref_occ = median_of([](const Kept& q) { return static_cast<double>(q.occupancy); });
+    const double ref_spread = median_of([](const Kept& q) { return q.spread; });
+    w.noise = ref_spread / 1.349;  // the interquartile range of a normal distribution: 1.349 sigma (within a sector)
+    const double pred = predict_radius(kept, zc);
+    const double tol = std::max({2.0, 0.01 * pred, 4 * w.noise});
+    std::string why;
+    if (static_cast<double>(bin.count()) < kMinCount * ref_count || bin.occupancy() < kMinOccupancy * ref_occ)
+      why = "the skin ends";
+    else if (bin.spread > std::max(kSpreadFactor * ref_spread + kSpreadSlackMm, min_face_spread_mm))
+      why = "a horizontal face (a table, a plate?)";
+    else if (std::abs(bin.median - pred) > tol)
+      why = bin.median > pred ? "a step out to a wider surface (a fixture ring?)" : "a step in to a narrower surface (a post?)";
+    if (why.empty()) {
+      kept.push_back({k, zc, bin.median, bin.spread, bin.count(), bin.occupancy(), bin.sector_median});
+      failed = 0;
+      continue;
+    }
+    log::debug("base: bin {} (z {:.2f}) stops the skin: {} (count {} / {:.0f}, sectors {} / {:.0f}, median {:.2f} / {:.2f} "
+               "+- {:.2f}, spread {:.2f} / {:.2f})", k, zc, why, bin.count(), ref_count, bin.occupancy(), ref_occ,
+               bin.median, pred, tol, bin.spread, ref_spread);
+    if (failed == 0) w.stop = why;
+    if (++failed >= kStopRun) break;
+  }
+  if (failed < kStopRun) w.stop = "the lowest point";
+  return w;
+}
+
+/// Each sector's offset from the bins' median radius over the last kept bins (an axis slightly off).
+std::array<double, kSectors> sector_offsets(const std::vector<Kept>& kept) {
+  std::array<double, kSectors> offset{};
+  for (int sct = 0; sct < kSectors; ++sct) {
+    std::vector<double> d;
+    for (std::size_t k = kept.size() - std::min<std::size_t>(kept.size(), kHistory); k < kept.size(); ++k) {
+      const double m = kept[k].sector_median[static_cast<std::size_t>(sct)];
+      if (std::isfinite(m)) d.push_back(m - kept[k].median);
+    }
+    offset[static_cast<std::size_t>(sct)] = quantile(d, 0.5);
+  }
+  return offset;
+}
+
+/// Per sector, where its skin ends: down its points on the wall (within tol of wall_radius) from
+/// the last kept bin while each next lower one is within 2 bins of the one above (the outlier
+/// removal thins the skin towards its edge, which the bins' counts take for its end; a flying
+/// pixel under the rim is farther). Infinity for a sector with no skin at the last kept bin.
+template <class WallRadius>
+std::vector<double> rim_per_sector(const std::vector<double>& z, const std::vector<double>& r, const std::vector<double>& phi,
+                                   const WallRadius& wall_radius, double z_bottom, double b, double tol) {
+  std::vector<std::vector<double>> wall(kSectors);
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    if (z[i] > z_bottom + 2 * b) continue;
+    if (std::abs(r[i] - wall_radius(std::max(z[i], z_bottom), phi[i])) > tol) continue;
+    wall[static_cast<std::size_t>(sector_of(phi[i]))].push_back(z[i]);
+  }
+  std::vector<double> sector_min(kSectors, std::numeric_limits<double>::infinity());
+  for (int sct = 0; sct < kSectors; ++sct) {
+    std::vector<double>& w = wall[static_cast<std::size_t>(sct)];
+    std::sort(w.begin(), w.end(), std::greater<>());
+    if (w.empty() || w.front() < z_bottom) continue;  // no skin of this sector at the last kept bin
+    double low = w.front();
+    for (double v : w) {
+      if (low - v > 2 * b) break;
+      low = v;
+    }
+    sector_min[static_cast<std::size_t>(sct)] = low;
+  }
+  return sector_min;
+}
+
+/// The rim plane's tilt (deg): z = a + b cos phi + c sin phi over the sectors' rim heights (at least
+/// 6, spanning enough azimuth to fix the plane; 0 otherwise), against the plane across the axis.
+double rim_tilt_deg(const std::vector<double>& heights, const std::vector<int>& which, double radius) {
+  if (heights.size() < 6) return 0;
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(heights.size()), 3);
+  Eigen::VectorXd y(static_cast<Eigen::Index>(heights.size()));
+  for (std::size_t k = 0; k < heights.size(); ++k) {
+    const double phi = -kPi + (which[k] + 0.5) * 2 * kPi / kSectors;
+    A.row(static_cast<Eigen::Index>(k)) << 1.0, std::cos(phi), std::sin(phi);
+    y(static_cast<Eigen::Index>(k)) = heights[k];
+  }
+  const Eigen::Matrix3d AtA = A.transpose() * A;
+  if (!(std::abs(AtA.determinant()) > 1e-9 * std::pow(static_cast<double>(heights.size()), 3))) return 0;
+  const Eigen::Vector3d c = AtA.ldlt().solve(A.transpose() * y);
+  return std::atan2(std::hypot(c(1), c(2)), std::max(radius, 1.0)) * 180 / kPi;
+}
+
 }  // namespace
 
 BaseFit fit_base(const PointCloud& cloud, const BaseParams& params, const std::vector<Eigen::Vector3f>& extra) {
@@ -128,109 +256,30 @@ BaseFit fit_base(const std::vector<double>& z, const std::vector<double>& r, con
   const double b = std::clamp(4.0 * kSectors / std::max(per_mm, 1e-9), 0.5, 4.0);
   fit.bin_mm = b;
   const int nb = std::clamp(static_cast<int>(std::ceil((z_mid - z_lo) / b)) + 1, 2, 200000);
-  std::vector<Bin> bins(static_cast<std::size_t>(nb));
-  for (std::size_t i = 0; i < nw; ++i) {
-    if (z[i] > z_lo + nb * b) continue;
-    const int k = std::clamp(static_cast<int>((z[i] - z_lo) / b), 0, nb - 1);
-    Bin& bin = bins[static_cast<std::size_t>(k)];
-    const int sct = sector_of(phi[i]);
-    bin.pts.emplace_back(sct, r[i]);
-    bin.sectors |= 1ULL << sct;
-  }
-  for (Bin& bin : bins)
-    if (!bin.pts.empty()) bin.summarise(params.outer_envelope);
-
-  // The walk down from the median height (see the header).
-  std::vector<Kept> kept;
-  int failed = 0;
-  fit.stop = "the lowest point";
-  auto median_of = [&](auto field) {
-    std::vector<double> v;
-    for (std::size_t k = kept.size() - std::min<std::size_t>(kept.size(), kHistory); k < kept.size(); ++k)
-      v.push_back(field(kept[k]));
-    return quantile(v, 0.5);
-  };
-  double noise = 0;
-  for (int k = nb - 1; k >= 0; --k) {
-    const Bin& bin = bins[static_cast<std::size_t>(k)];
-    const double zc = z_lo + (k + 0.5) * b;
-    if (kept.empty()) {
-      if (bin.count() >= 10) kept.push_back({k, zc, bin.median, bin.spread, bin.count(), bin.occupancy(), bin.sector_median});
-      continue;
-    }
-    const double ref_count = median_of([](const Kept& q) { return static_cast<double>(q.count); });
-    const double ref_occ = median_of([](const Kept& q) { return static_cast<double>(q.occupancy); });
-    const double ref_spread = median_of([](const Kept& q) { return q.spread; });
-    noise = ref_spread / 1.349;  // the interquartile range of a normal distribution: 1.349 sigma (within a sector)
-    const double pred = predict_radius(kept, zc);
-    const double tol = std::max({2.0, 0.01 * pred, 4 * noise});
-    std::string why;
-    if (static_cast<double>(bin.count()) < kMinCount * ref_count || bin.occupancy() < kMinOccupancy * ref_occ)
-      why = "the skin ends";
-    else if (bin.spread > std::max(kSpreadFactor * ref_spread + kSpreadSlackMm, params.min_face_spread_mm))
-      why = "a horizontal face (a table, a plate?)";
-    else if (std::abs(bin.median - pred) > tol)
-      why = bin.median > pred ? "a step out to a wider surface (a fixture ring?)" : "a step in to a narrower surface (a post?)";
-    if (why.empty()) {
-      kept.push_back({k, zc, bin.median, bin.spread, bin.count(), bin.occupancy(), bin.sector_median});
-      failed = 0;
-      continue;
-    }
-    log::debug("base: bin {} (z {:.2f}) stops the skin: {} (count {} / {:.0f}, sectors {} / {:.0f}, median {:.2f} / {:.2f} "
-               "+- {:.2f}, spread {:.2f} / {:.2f})", k, zc, why, bin.count(), ref_count, bin.occupancy(), ref_occ,
-               bin.median, pred, tol, bin.spread, ref_spread);
-    if (failed == 0) fit.stop = why;
-    if (++failed >= kStopRun) break;
-  }
-  if (failed < kStopRun) fit.stop = "the lowest point";
+  const std::vector<Bin> bins = height_bins(z, r, phi, nw, z_lo, b, nb, params.outer_envelope);
+  const Walk walk = walk_down(bins, z_lo, b, params.min_face_spread_mm);
+  fit.stop = walk.stop;
+  const std::vector<Kept>& kept = walk.kept;
+  const double noise = walk.noise;
   if (kept.size() < 3) return fit;
   log::debug("base: the walk kept {} bins of {:.2f} mm from z {:.2f} down to {:.2f} (lowest point {:.2f})", kept.size(), b,
              kept.front().z, kept.back().z, z_lo);
 
-  // The rim: per sector, down the skin's own points from the last kept bin while each next lower
-  // point on the wall is within 2 bins of the one above (the outlier removal thins the skin towards
-  // its edge, which the bins' counts take for its end; a flying pixel under the rim is farther);
-  // the median over the sectors.
+  // The rim: the median over the sectors of where each sector's skin ends.
   const Kept& last = kept.back();
   const double z_bottom = z_lo + last.bin * b;
   const double tol = std::max({2.0, 0.01 * last.median, 4 * noise});
-  // Each sector's offset from the bins' median radius over the last kept bins (an axis slightly off).
-  std::array<double, kSectors> offset{};
-  for (int sct = 0; sct < kSectors; ++sct) {
-    std::vector<double> d;
-    for (std::size_t k = kept.size() - std::min<std::size_t>(kept.size(), kHistory); k < kept.size(); ++k) {
-      const double m = kept[k].sector_median[static_cast<std::size_t>(sct)];
-      if (std::isfinite(m)) d.push_back(m - kept[k].median);
-    }
-    offset[static_cast<std::size_t>(sct)] = quantile(d, 0.5);
-  }
+  const std::array<double, kSectors> offset = sector_offsets(kept);
   const auto wall_radius = [&](double zq, double ph) {
     return predict_radius(kept, zq) + offset[static_cast<std::size_t>(sector_of(ph))];
   };
-  std::vector<std::vector<double>> wall(kSectors);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (z[i] > z_bottom + 2 * b) continue;
-    if (std::abs(r[i] - wall_radius(std::max(z[i], z_bottom), phi[i])) > tol) continue;
-    wall[static_cast<std::size_t>(sector_of(phi[i]))].push_back(z[i]);
-  }
-  std::vector<double> sector_min(kSectors, std::numeric_limits<double>::infinity());
-  for (int sct = 0; sct < kSectors; ++sct) {
-    std::vector<double>& w = wall[static_cast<std::size_t>(sct)];
-    std::sort(w.begin(), w.end(), std::greater<>());
-    if (w.empty() || w.front() < z_bottom) continue;  // no skin of this sector at the last kept bin
-    double low = w.front();
-    for (double v : w) {
-      if (low - v > 2 * b) break;
-      low = v;
-    }
-    sector_min[static_cast<std::size_t>(sct)] = low;
-  }
+  const std::vector<double> sector_min = rim_per_sector(z, r, phi, wall_radius, z_bottom, b, tol);
   std::vector<double> heights;
   std::vector<int> which;
-  for (int s = 0; s < kSectors; ++s)
-    if (std::isfinite(sector_min[static_cast<std::size_t>(s)])) {
-      heights.push_back(sector_min[static_cast<std::size_t>(s)]);
-      which.push_back(s);
+  for (int sct = 0; sct < kSectors; ++sct)
+    if (std::isfinite(sector_min[static_cast<std::size_t>(sct)])) {
+      heights.push_back(sector_min[static_cast<std::size_t>(sct)]);
+      which.push_back(sct);
     }
   if (heights.empty()) return fit;
   fit.found = true;
@@ -238,21 +287,7 @@ BaseFit fit_base(const std::vector<double>& z, const std::vector<double>& r, con
   fit.rim_z = quantile(heights, 0.5);
   fit.rim_radius_mm = last.median;
   fit.noise_mm = noise;
-  // The rim plane's tilt: z = a + b cos phi + c sin phi over the sectors (when they span enough).
-  if (heights.size() >= 6) {
-    Eigen::MatrixXd A(static_cast<Eigen::Index>(heights.size()), 3);
-    Eigen::VectorXd y(static_cast<Eigen::Index>(heights.size()));
-    for (std::size_t k = 0; k < heights.size(); ++k) {
-      const double phi = -kPi + (which[k] + 0.5) * 2 * kPi / kSectors;
-      A.row(static_cast<Eigen::Index>(k)) << 1.0, std::cos(phi), std::sin(phi);
-      y(static_cast<Eigen::Index>(k)) = heights[k];
-    }
-    const Eigen::Matrix3d AtA = A.transpose() * A;
-    if (std::abs(AtA.determinant()) > 1e-9 * std::pow(static_cast<double>(heights.size()), 3)) {
-      const Eigen::Vector3d c = AtA.ldlt().solve(A.transpose() * y);
-      fit.tilt_deg = std::atan2(std::hypot(c(1), c(2)), std::max(last.median, 1.0)) * 180 / kPi;
-    }
-  }
+  fit.tilt_deg = rim_tilt_deg(heights, which, last.median);
 
   // Below the rim: not the part. In the rim band, points off the wall (a fixture's top face, the
   // rim face left of a hollow shell, flying pixels) are not the skin either.
