@@ -308,6 +308,7 @@ BaseFit fit_base(const std::vector<double>& z, const std::vector<double>& r, con
     const bool beside = z[i] - r[i] < t_rim;
     if (!below && !off_wall && !beside) continue;
     fit.keep[i] = 0;
+    if (i >= nw) continue;  // an extra point: marked, not counted
     ++fit.removed;
     fit.removed_depth_mm = std::max(fit.removed_depth_mm, fit.rim_z - z[i]);
     fit.removed_max_radius_mm = std::max(fit.removed_max_radius_mm, r[i]);

@@ -106,18 +106,11 @@ std::vector<Eigen::Vector3f> cut_at_rim(JobResult& r) {
   for (const Eigen::Vector3f& d : r.pre.dropped) dropped.push_back(to_part * d);
   r.base = fit_base(r.part, BaseParams{}, dropped);
   if (!r.base.found) return removed;
-  // What the base removes of the part (its figures over the part's points, not the dropped ones).
+  // What the base removes of the part (fit_base counts the part's points, not the dropped ones).
   const auto dz = Eigen::Vector3f(0, 0, static_cast<float>(r.base.rim_z));
   std::vector<std::uint8_t> keep(r.base.keep.begin(), r.base.keep.begin() + static_cast<std::ptrdiff_t>(n_part));
-  r.base.removed = 0, r.base.removed_depth_mm = 0, r.base.removed_max_radius_mm = 0;
-  for (std::size_t i = 0; i < n_part; ++i) {
-    if (keep[i]) continue;
-    const Eigen::Vector3f& p = r.part.positions[i];
-    removed.push_back(p - dz);
-    ++r.base.removed;
-    r.base.removed_depth_mm = std::max(r.base.removed_depth_mm, r.base.rim_z - p.z());
-    r.base.removed_max_radius_mm = std::max(r.base.removed_max_radius_mm, std::hypot(double(p.x()), double(p.y())));
-  }
+  for (std::size_t i = 0; i < n_part; ++i)
+    if (!keep[i]) removed.push_back(r.part.positions[i] - dz);
   if (r.base.removed > 0) r.pre.cloud.filter(keep);
   // The dropped points on the wall in the rim band go back into the cloud (normal: radial).
   const Eigen::Matrix3f to_scan = r.frame.scan_to_part.linear().transpose().cast<float>();
@@ -144,24 +137,36 @@ std::vector<Eigen::Vector3f> cut_at_rim(JobResult& r) {
 /// the first that clears every move is kept (a first part of issue 27's route search: the default
 /// demo's home move from its last region cut 26 mm into the part once the lowest ring reached the
 /// true rim, and longer escapes alone made it worse). None clearing: the configured one, and the
-/// gate says which move. r.robot and r.plan take the chosen path; returns the inserted indices.
-std::vector<std::size_t> add_clear_escapes(JobResult& r, const JobConfig& job) {
+/// gate says which move. r.robot and r.plan take the chosen path. Returns the inserted indices and
+/// the chosen path's joint-move clearance failures (the gate's, which need not be computed again).
+struct ClearEscapes {
+  std::vector<std::size_t> added;
+  std::vector<std::string> move_failures;
+};
+ClearEscapes add_clear_escapes(JobResult& r, const JobConfig& job) {
   const HeadBody head{job.plan.focal_mm, job.tool.head_length_mm, job.tool.head_radius_mm};
   std::optional<RegionsResult> chosen;
-  std::vector<std::size_t> added;
+  ClearEscapes out;
   double used = job.robot.escape_mm;
   // The lifted escapes end above the apex by the head's length and the clearance (EscapeParams::lift_to_z).
   const double above = r.model->top_z() + job.tool.head_length_mm + job.safety.clearance_mm;
   bool lifted = false, clear = false;
+  double previous = -1;
   for (int attempt = 0; attempt < 8 && !clear; ++attempt) {
     const bool lift = attempt >= 4;
     const double f = std::array<double, 4>{1.0, 1.5, 2.0, 3.0}[static_cast<std::size_t>(attempt % 4)];
-    RegionsResult trial = *r.robot;
     EscapeParams ep{std::min(job.robot.escape_mm * f, 2000.0), 50, job.plan.travel_speed_mm_s};
+    if (attempt % 4 != 0 && ep.escape_mm == previous) continue;  // clamped to the longest: tried already
+    previous = ep.escape_mm;
     if (lift) ep.lift_to_z = above;
+    RegionsResult trial = *r.robot;
     std::vector<std::size_t> add = add_escapes(trial, r.robot_setup, ep);
-    clear = joint_move_clearance(trial, r.robot_setup, *r.model, head, job.safety.clearance_mm).empty();
-    if (!chosen || clear) chosen = std::move(trial), added = std::move(add), used = ep.escape_mm, lifted = lift;
+    std::vector<std::string> failures = joint_move_clearance(trial, r.robot_setup, *r.model, head, job.safety.clearance_mm);
+    clear = failures.empty();
+    if (!chosen || clear) {
+      chosen = std::move(trial), used = ep.escape_mm, lifted = lift;
+      out.added = std::move(add), out.move_failures = std::move(failures);
+    }
   }
   *r.robot = std::move(*chosen);
   r.plan = r.robot->plan;
@@ -170,7 +175,7 @@ std::vector<std::size_t> add_clear_escapes(JobResult& r, const JobConfig& job) {
                                         "(robot.escape_mm {:.0f} alone passed closer than safety.clearance_mm {:.0f})",
                                         used, lifted ? fmt::format(", lifted up the axis to {:.0f} mm", above) : "",
                                         job.robot.escape_mm, job.safety.clearance_mm));
-  return added;
+  return out;
 }
 
 }  // namespace
@@ -453,18 +458,21 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
     r.touch_up.skipped_area_mm2 = skipped.skipped_area_mm2;
     r.touch_up.skipped_length_mm = skipped.skipped_length_mm;
     r.plan.notes.push_back(fmt::format(
-        "touch-up: {} patch{} ({:.1f} cm2) not touched up: their arcs would run {:.1f} m laser-on, over {:.0f} x their area "
-        "over the {:.0f} mm line (a flat top or a cap the rings cannot reach in focus?); left to the coverage gate",
+        "touch-up: {} patch{} ({:.1f} cm2) not touched up: their arcs would run {:.1f} m laser-on in over {:.0f} x the rings "
+        "their height needs at the {:.0f} mm line (a flat top or a cap the rings cannot reach in focus?); left to the "
+        "coverage gate",
         skipped.skipped_spots, skipped.skipped_spots == 1 ? "" : "es", skipped.skipped_area_mm2 / 100,
-        skipped.skipped_length_mm / 1000, kTouchUpLengthFactor, segp.h_mm));
+        skipped.skipped_length_mm / 1000, kTouchUpRingFactor, segp.h_mm));
   }
   // Escape moves (robot/regions.hpp): the cell's joint moves start and end well clear of the part.
   // The inserted targets are laser-off approach/retract points: the coverage does not change, the
   // per-target figures get the non-clean entries at their places.
+  std::optional<std::vector<std::string>> move_failures;  // the chosen escapes' clearance, for the gate
   if (r.robot && job.robot.escape_mm > 0) {
-    const std::vector<std::size_t> added = add_clear_escapes(r, job);
+    ClearEscapes esc = add_clear_escapes(r, job);
+    move_failures = std::move(esc.move_failures);
     CoverageResult& c = r.coverage;
-    for (const std::size_t at : added) {
+    for (const std::size_t at : esc.added) {
       const auto pos = static_cast<std::ptrdiff_t>(at);
       c.target_standoff_mm.insert(c.target_standoff_mm.begin() + pos, std::numeric_limits<double>::quiet_NaN());
       c.target_incidence_deg.insert(c.target_incidence_deg.begin() + pos, std::numeric_limits<double>::quiet_NaN());
@@ -537,7 +545,9 @@ JobResult run_pipeline(const PointCloud& scan, const JobConfig& job, const std::
   // The joint moves outside the path (home, region changes) must clear the part too (issue 18).
   if (r.robot) {
     const HeadBody head{job.plan.focal_mm, job.tool.head_length_mm, job.tool.head_radius_mm};
-    for (std::string& f : joint_move_clearance(*r.robot, r.robot_setup, *r.model, head, job.safety.clearance_mm))
+    // Computed for the escapes already (nothing since changes the joint moves), else here.
+    for (std::string& f : move_failures ? std::move(*move_failures)
+                                        : joint_move_clearance(*r.robot, r.robot_setup, *r.model, head, job.safety.clearance_mm))
       r.safety.plan_failures.push_back(std::move(f));
   }
   // Never a PASS for part of the part (issue 26): removals that took the part itself.

@@ -97,7 +97,8 @@ TouchUpResult add_touch_up(Plan& plan, const std::vector<TouchUpSpot>& spots, co
       n = std::max(1, static_cast<int>(std::ceil((s_hi - s_lo) / pitch)));
     }
     // The spot's rings (heights clamped below the smallest ring: one arc per distinct height), and
-    // the bound on their length (TouchUpResult::skipped_spots).
+    // the bound on their number (TouchUpResult::skipped_spots): what the spot needs is one ring per
+    // line of its meridian extent.
     std::vector<double> heights;
     double length = 0;
     for (int k = 0; k < n; ++k) {
@@ -107,7 +108,8 @@ TouchUpResult add_touch_up(Plan& plan, const std::vector<TouchUpSpot>& spots, co
       const double r = std::max(radius_at_arc(meridian, s), kMinRingRadiusMm);
       length += std::min(kTwoPi, spot.azimuth_end - spot.azimuth_begin + 2 * margin_mm / r) * r;
     }
-    if (length > kTouchUpLengthFactor * spot.area_mm2 / std::max(sp.h_mm, 1.0) + kTouchUpLengthSlackMm) {
+    const double needed = std::ceil((s_hi - s_lo) / std::max(sp.h_mm, 1.0)) + 1;
+    if (static_cast<double>(heights.size()) > kTouchUpRingFactor * needed) {
       ++res.skipped_spots;
       res.skipped_area_mm2 += spot.area_mm2;
       res.skipped_length_mm += length;

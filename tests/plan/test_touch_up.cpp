@@ -232,25 +232,26 @@ TEST(TouchUp, ArcsAreCutAtRegionBordersAndStayInTheirRegion) {
 namespace cleanpath {
 namespace {
 
-// Bounded work (issue 26): a spot the rings can only reach all round (a band of 100 mm2 over the
-// whole azimuth, as a flat top's patch reads) would ask a whole turn, 2.8 m of laser-on for 1 cm2:
-// more than 4 x its area over the line (+ 0.5 m). It is not touched up, and says so; a small spot
-// beside it still is. (The flat top that asked 67 such turns a round grew to 9.28 M targets.)
-TEST(TouchUp, ASpotThatWouldAskWholeTurnsIsNotTouchedUp) {
+// Bounded work (issue 26): where the focus reach is tiny (here a 0.3 mm depth of focus) the rings'
+// pitch falls to 5 mm, and a spot 300 mm tall would ask 60 rings where its height needs 4 at the
+// line: more than 4 x that, it is not touched up, and says so. A long thin band all round (a rim
+// strip, 1 mm tall) needs one ring however long it is, and is touched up (an earlier bound on
+// length over area skipped the real wok's rim strips).
+TEST(TouchUp, ASpotThatWouldAskManyMoreRingsThanItsHeightNeedsIsNotTouchedUp) {
   const Fixture& f = fixture();
   PlanParams pp = effective_plan_params(f.job);
   pp.model = f.r.model.get();
-  Plan plan = f.r.plan;
   const Profile meridian = model_profile(*f.r.model);
-  const SegmentParams sp = segment_params(f.job);
-  const TouchUpSpot thin{0.0, 2 * kPi, 300.0, 301.0, 100.0};         // all round, 1 mm tall
-  const TouchUpSpot small{0.2, 0.3, 500.0, 520.0, 400.0};           // 0.1 rad x 20 mm
-  const TouchUpResult tu = add_touch_up(plan, {thin, small}, pp, meridian, sp, {});
+  SegmentParams sp = segment_params(f.job);
+  sp.focal_depth_mm = 0.3;
+  const TouchUpSpot tall{0.2, 0.3, 300.0, 600.0, 9000.0};   // 0.1 rad x 300 mm
+  const TouchUpSpot strip{0.0, 2 * kPi, 300.0, 301.0, 100.0};  // all round, 1 mm tall
+  Plan plan = f.r.plan;
+  const TouchUpResult tu = add_touch_up(plan, {tall, strip}, pp, meridian, sp, {});
   EXPECT_EQ(tu.skipped_spots, 1u);
-  EXPECT_DOUBLE_EQ(tu.skipped_area_mm2, 100.0);
-  EXPECT_GT(tu.skipped_length_mm, 2500.0);
-  EXPECT_EQ(tu.spots, 1u);
-  EXPECT_LT(tu.clean_length_mm, kTouchUpLengthFactor * 400.0 / sp.h_mm + kTouchUpLengthSlackMm);
+  EXPECT_DOUBLE_EQ(tu.skipped_area_mm2, 9000.0);
+  EXPECT_EQ(tu.spots, 1u);  // the strip
+  EXPECT_GT(tu.clean_length_mm, 2500.0);  // a whole turn of the 450 mm radius ring at 300 mm
 }
 
 }  // namespace

@@ -66,10 +66,10 @@ struct BaseFit {
   int sectors = 0;             ///< azimuth sectors holding skin points at the rim
   double band_top_z = 0;       ///< the rim band's top (input frame): below it a point off the wall is not the skin
   std::vector<std::uint8_t> keep;  ///< per input point: 1 the part, 0 below the rim
-  std::size_t removed = 0;     ///< points below the rim (the stand: outliers, fixture, table)
+  std::size_t removed = 0;     ///< the cloud's points below the rim or off the wall (the stand: outliers, fixture, table); extra points are marked in keep, not counted here
   std::size_t restored = 0;    ///< the pipeline's: points the outlier removal dropped on the wall at the rim, taken back
-  double removed_depth_mm = 0; ///< how far below the rim the lowest removed point lies
-  double removed_max_radius_mm = 0;  ///< the largest distance from the axis among the removed points
+  double removed_depth_mm = 0; ///< how far below the rim the lowest removed point (of the cloud) lies
+  double removed_max_radius_mm = 0;  ///< the largest distance from the axis among the removed points (of the cloud)
   /// What stopped the walk: "the skin ends", "a step out to a wider surface (a fixture ring?)",
   /// "a horizontal face (a table, a plate?)", "the lowest point".
   std::string stop;

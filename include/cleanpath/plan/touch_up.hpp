@@ -41,15 +41,15 @@ struct TouchUpResult {
   std::size_t arcs = 0;    ///< arcs (pieces within a region count one each)
   std::size_t targets = 0; ///< targets added
   double clean_length_mm = 0;  ///< laser-on length added (continuous mode)
-  /// Bounded work (issue 26): spots whose arcs would run longer than kTouchUpLengthFactor x their
-  /// area over the line (+ kTouchUpLengthSlackMm) are not touched up (a flat top the rings cannot
-  /// reach in focus asked 67 full turns at the same clamped height, round after round: 9.28 M
-  /// targets, 21 GB); they stay uncovered, for the coverage gate to judge and name.
+  /// Bounded work (issue 26): spots that would need more than kTouchUpRingFactor x the rings their
+  /// meridian extent needs at the line (ceil(extent / h) + 1) are not touched up (where the focus
+  /// reach is tiny the pitch falls to 5 mm: a flat top's patch asked 67 turns a round); they stay
+  /// uncovered, for the coverage gate to judge and name. A long thin band (a rim strip all round)
+  /// needs one ring, however long.
   std::size_t skipped_spots = 0;
   double skipped_area_mm2 = 0, skipped_length_mm = 0;
 };
-inline constexpr double kTouchUpLengthFactor = 4.0;
-inline constexpr double kTouchUpLengthSlackMm = 500.0;
+inline constexpr double kTouchUpRingFactor = 4.0;
 
 /// Adds the touch-up pass for `spots` to `plan` (file comment): `params` as for plan_path (focal
 /// distance, speeds, approach, step sizes, process mode, unscanned policy); `meridian` the model's
